@@ -1,0 +1,47 @@
+#!/usr/bin/env bash
+# Installs every Debian package that roctomap's build, tests and benchmarks need.
+# Idempotent: packages already present are left as they are. Run as root.
+set -euo pipefail
+
+PACKAGES=(
+  # build
+  build-essential cmake git pkg-config
+  # numeric core
+  libeigen3-dev libomp-dev libopenblas-dev
+  # mapping
+  libpcl-dev liboctomap-dev
+  # weights, maps, caches
+  libhdf5-dev
+  # command line, configuration, logging
+  libcli11-dev libyaml-cpp-dev nlohmann-json3-dev libspdlog-dev libfmt-dev
+  # images (maps, curves)
+  libpng-dev
+  # tests
+  googletest libgtest-dev libgmock-dev
+  # reference implementation and benchmarks
+  python3 python3-numpy python3-torch python3-h5py
+  libopenblas0-openmp libjemalloc2
+)
+
+missing=()
+for p in "${PACKAGES[@]}"; do
+  if ! dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed"; then
+    missing+=("$p")
+  fi
+done
+
+if [ ${#missing[@]} -eq 0 ]; then
+  echo "setup: all ${#PACKAGES[@]} packages present"
+  exit 0
+fi
+
+if [ "$(id -u)" -ne 0 ]; then
+  echo "setup: missing packages: ${missing[*]}; run this script as root" >&2
+  exit 1
+fi
+
+echo "setup: installing ${missing[*]}"
+export DEBIAN_FRONTEND=noninteractive
+apt-get update -qq
+apt-get install -y -qq --no-install-recommends "${missing[@]}"
+echo "setup: done"

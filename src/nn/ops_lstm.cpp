@@ -1,0 +1,175 @@
+// LSTM ops (Sec. III-D): the fused cell, and a whole layer over a sequence
+// with per-row napping and reset (Nap-LSTM). Forward and backward side by side.
+#include <cstring>
+
+#include "nn/gemm.hpp"
+#include "nn/lstm_kernels.hpp"
+#include "nn/ops.hpp"
+
+namespace roctomap::nn {
+
+LstmState lstm_cell(const Var& gates, const Var& c_prev) {
+  const int64_t B = gates.value.rows(), H4 = gates.value.cols(), H = H4 / 4;
+  if (H4 % 4 != 0 || gates.value.ndim() != 2) shape_error("lstm_cell", "gates " + gates.shape().str());
+  check_shape("lstm_cell (c_prev)", c_prev.value, Shape{B, H});
+  Tensor act = gates.value.clone();
+  Tensor h = Tensor::empty(Shape{B, H}), c = Tensor::empty(Shape{B, H}), tc = Tensor::empty(Shape{B, H});
+  lstm_cell_forward(h.data(), c.data(), tc.data(), act.data(), c_prev.value.data(), B, H);
+  if (!any_recorded({&gates, &c_prev})) return {Var(h), Var(c)};
+
+  Tape* tape = tape_of({&gates, &c_prev});
+  const int gid = gates.id, cid = c_prev.id;
+  const Tensor cp = c_prev.value;
+  // Node for c = f * c_prev + i * g: from dc to the i, f, g gates and c_prev.
+  Var cv = tape->record(c, [=](Tape& t, const Tensor& dc) {
+    Tensor dg = Tensor::empty(Shape{B, H4});
+    Tensor dcp = Tensor::empty(Shape{B, H});
+    Tensor zeros_dh = Tensor::zeros(Shape{B, H});
+    // With dh = 0 the o-gate gradient is 0 and dc passes unchanged.
+    lstm_cell_backward(dg.data(), dcp.data(), zeros_dh.data(), dc.data(), act.data(), cp.data(),
+                       tc.data(), B, H);
+    if (gid >= 0) t.accumulate(gid, std::move(dg));
+    if (cid >= 0) t.accumulate(cid, std::move(dcp));
+  });
+  // Node for h = o * tanh(c): to the o gate and to c.
+  const int c_node = cv.id;
+  Var hv = tape->record(h, [=](Tape& t, const Tensor& dh) {
+    Tensor dc = Tensor::empty(Shape{B, H});
+    float* dgates = gid >= 0 ? t.grad(gid).data() : nullptr;
+    for (int64_t b = 0; b < B; ++b)
+      for (int64_t k = 0; k < H; ++k) {
+        const float o = act.data()[b * H4 + 3 * H + k], tck = tc.data()[b * H + k];
+        const float d = dh.data()[b * H + k];
+        dc.data()[b * H + k] = d * o * (1.0f - tck * tck);
+        if (dgates) dgates[b * H4 + 3 * H + k] += d * tck * o * (1.0f - o);
+      }
+    t.accumulate(c_node, std::move(dc));
+  });
+  return {hv, cv};
+}
+
+LstmSequence lstm_layer(const Var& x, const LstmState& s0, const Var& W_ih, const Var& W_hh,
+                        const Var& b_ih, const Var& b_hh, std::span<const uint8_t> step,
+                        std::span<const uint8_t> reset) {
+  if (x.value.ndim() != 3) shape_error("lstm_layer", "input must be [T, B, In], got " + x.shape().str());
+  const int64_t T = x.value.dim(0), B = x.value.dim(1), In = x.value.dim(2);
+  if (W_hh.value.ndim() != 2) shape_error("lstm_layer", "W_hh " + W_hh.shape().str());
+  const int64_t H = W_hh.value.dim(1), H4 = 4 * H;
+  check_shape("lstm_layer (W_ih)", W_ih.value, Shape{H4, In});
+  check_shape("lstm_layer (W_hh)", W_hh.value, Shape{H4, H});
+  check_shape("lstm_layer (b_ih)", b_ih.value, Shape{H4});
+  check_shape("lstm_layer (b_hh)", b_hh.value, Shape{H4});
+  check_shape("lstm_layer (h0)", s0.h.value, Shape{B, H});
+  check_shape("lstm_layer (c0)", s0.c.value, Shape{B, H});
+  if (!step.empty() && static_cast<int64_t>(step.size()) != T * B)
+    shape_error("lstm_layer", "step mask of " + std::to_string(step.size()) + " for T*B = " + std::to_string(T * B));
+  if (!reset.empty() && static_cast<int64_t>(reset.size()) != T * B)
+    shape_error("lstm_layer", "reset mask of " + std::to_string(reset.size()) + " for T*B = " + std::to_string(T * B));
+  auto steps = [&](int64_t t, int64_t b) { return step.empty() || step[t * B + b] != 0; };
+  auto resets = [&](int64_t t, int64_t b) { return !reset.empty() && reset[t * B + b] != 0; };
+
+  // Input projection of every step at once: act[T*B, 4H] = x W_ih^T + b_ih + b_hh.
+  Tensor act = Tensor::empty(Shape{T, B, H4});
+  for (int64_t r = 0; r < T * B; ++r) {
+    float* row = act.data() + r * H4;
+    for (int64_t k = 0; k < H4; ++k) row[k] = b_ih.value.data()[k] + b_hh.value.data()[k];
+  }
+  gemm(false, true, T * B, H4, In, 1.0f, x.value.data(), In, W_ih.value.data(), In, 1.0f, act.data(), H4);
+
+  Tensor out = Tensor::empty(Shape{T, B, H});
+  Tensor hp_all = Tensor::empty(Shape{T, B, H});  // h entering step t (after reset)
+  Tensor cp_all = Tensor::empty(Shape{T, B, H});  // c entering step t (after reset)
+  Tensor c_all = Tensor::empty(Shape{T, B, H});
+  Tensor tc_all = Tensor::empty(Shape{T, B, H});
+  Tensor h_new = Tensor::empty(Shape{B, H});
+  const float* h_prev = s0.h.value.data();
+  const float* c_prev = s0.c.value.data();
+  const size_t row_bytes = H * sizeof(float);
+  for (int64_t t = 0; t < T; ++t) {
+    float* hp = hp_all.data() + t * B * H;
+    float* cp = cp_all.data() + t * B * H;
+    for (int64_t b = 0; b < B; ++b) {
+      if (resets(t, b)) {
+        std::memset(hp + b * H, 0, row_bytes);
+        std::memset(cp + b * H, 0, row_bytes);
+      } else {
+        std::memcpy(hp + b * H, h_prev + b * H, row_bytes);
+        std::memcpy(cp + b * H, c_prev + b * H, row_bytes);
+      }
+    }
+    float* g = act.data() + t * B * H4;
+    gemm(false, true, B, H4, H, 1.0f, hp, H, W_hh.value.data(), H, 1.0f, g, H4);
+    float* ct = c_all.data() + t * B * H;
+    float* ht = out.data() + t * B * H;
+    lstm_cell_forward(ht, ct, tc_all.data() + t * B * H, g, cp, B, H);
+    for (int64_t b = 0; b < B; ++b)
+      if (!steps(t, b)) {  // napping: keep the state entering this step
+        std::memcpy(ht + b * H, hp + b * H, row_bytes);
+        std::memcpy(ct + b * H, cp + b * H, row_bytes);
+      }
+    h_prev = ht;
+    c_prev = ct;
+  }
+  LstmSequence res;
+  res.h_last = T > 0 ? out.rows_view(T - 1, T).reshape(Shape{B, H}).clone() : s0.h.value.clone();
+  res.c_last = T > 0 ? c_all.rows_view(T - 1, T).reshape(Shape{B, H}).clone() : s0.c.value.clone();
+  if (!any_recorded({&x, &s0.h, &s0.c, &W_ih, &W_hh, &b_ih, &b_hh})) {
+    res.output = Var(out);
+    return res;
+  }
+  Tape* tape = tape_of({&x, &s0.h, &s0.c, &W_ih, &W_hh, &b_ih, &b_hh});
+  const Tensor xv = x.value, Wih = W_ih.value, Whh = W_hh.value;
+  const int xid = x.id, h0id = s0.h.id, c0id = s0.c.id, wiid = W_ih.id, whid = W_hh.id,
+            biid = b_ih.id, bhid = b_hh.id;
+  std::vector<uint8_t> stepv(step.begin(), step.end()), resetv(reset.begin(), reset.end());
+  res.output = tape->record(out, [=](Tape& tp, const Tensor& gout) {
+    auto steps_b = [&](int64_t t, int64_t b) { return stepv.empty() || stepv[t * B + b] != 0; };
+    auto resets_b = [&](int64_t t, int64_t b) { return !resetv.empty() && resetv[t * B + b] != 0; };
+    Tensor dG = Tensor::empty(Shape{T, B, H4});
+    Tensor dh_next = Tensor::zeros(Shape{B, H}), dc_next = Tensor::zeros(Shape{B, H});
+    Tensor dh = Tensor::empty(Shape{B, H}), dcp = Tensor::empty(Shape{B, H});
+    Tensor dhp = Tensor::empty(Shape{B, H});
+    for (int64_t t = T - 1; t >= 0; --t) {
+      const float* go = gout.data() + t * B * H;
+      for (int64_t i = 0; i < B * H; ++i) dh.data()[i] = go[i] + dh_next.data()[i];
+      float* dg = dG.data() + t * B * H4;
+      lstm_cell_backward(dg, dcp.data(), dh.data(), dc_next.data(), act.data() + t * B * H4,
+                         cp_all.data() + t * B * H, tc_all.data() + t * B * H, B, H);
+      for (int64_t b = 0; b < B; ++b)
+        if (!steps_b(t, b)) {  // a napping row passes its gradient straight through
+          std::memset(dg + b * H4, 0, H4 * sizeof(float));
+          std::memcpy(dcp.data() + b * H, dc_next.data() + b * H, row_bytes);
+        }
+      // dhp[B, H] = dG_t W_hh, plus the pass-through of napping rows.
+      gemm(false, false, B, H, H4, 1.0f, dg, H4, Whh.data(), H, 0.0f, dhp.data(), H);
+      for (int64_t b = 0; b < B; ++b) {
+        if (!steps_b(t, b)) std::memcpy(dhp.data() + b * H, dh.data() + b * H, row_bytes);
+        if (resets_b(t, b)) {  // the state was zeroed: nothing flows to step t-1
+          std::memset(dhp.data() + b * H, 0, row_bytes);
+          std::memset(dcp.data() + b * H, 0, row_bytes);
+        }
+      }
+      std::swap(dh_next, dhp);
+      dc_next.copy_from(dcp);
+    }
+    if (h0id >= 0) tp.accumulate(h0id, dh_next);
+    if (c0id >= 0) tp.accumulate(c0id, dc_next);
+    if (xid >= 0) {  // dx[T*B, In] = dG W_ih
+      Tensor dx = Tensor::empty(xv.shape());
+      gemm(false, false, T * B, In, H4, 1.0f, dG.data(), H4, Wih.data(), In, 0.0f, dx.data(), In);
+      tp.accumulate(xid, std::move(dx));
+    }
+    if (wiid >= 0)  // dW_ih += dG^T x
+      gemm(true, false, H4, In, T * B, 1.0f, dG.data(), H4, xv.data(), In, 1.0f, tp.grad(wiid).data(), In);
+    if (whid >= 0)  // dW_hh += dG^T h_prev
+      gemm(true, false, H4, H, T * B, 1.0f, dG.data(), H4, hp_all.data(), H, 1.0f, tp.grad(whid).data(), H);
+    if (biid >= 0 || bhid >= 0) {
+      const Eigen::VectorXf db = dG.mat().colwise().sum().transpose();
+      if (biid >= 0) tp.grad(biid).vec() += db;
+      if (bhid >= 0) tp.grad(bhid).vec() += db;
+    }
+  });
+  return res;
+}
+
+}  // namespace roctomap::nn

@@ -1,0 +1,25 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+# Every tests/<area>/test_*.cpp is one test executable; its cases are discovered by CTest.
+file(GLOB ROCTOMAP_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*/test_*.cpp)
+foreach(src ${ROCTOMAP_TEST_SOURCES})
+  get_filename_component(name ${src} NAME_WE)
+  add_executable(${name} ${src})
+  target_link_libraries(${name} PRIVATE roctomap_nn roctomap_train GTest::gtest GTest::gtest_main
+                        hdf5::hdf5 ${HDF5_C_LIBRARIES})
+  target_include_directories(${name} PRIVATE ${HDF5_INCLUDE_DIRS} ${CMAKE_CURRENT_SOURCE_DIR})
+  target_compile_definitions(${name} PRIVATE ROCTOMAP_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+                             ROCTOMAP_BINARY_DIR="${PROJECT_BINARY_DIR}")
+  gtest_discover_tests(${name} WORKING_DIRECTORY ${PROJECT_SOURCE_DIR} DISCOVERY_TIMEOUT 60)
+endforeach()
+
+# Python tests (PyTorch references); each script is one CTest test.
+find_program(ROCTOMAP_SYSTEM_PYTHON NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)
+file(GLOB ROCTOMAP_PY_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/python/test_*.py)
+foreach(src ${ROCTOMAP_PY_TESTS})
+  get_filename_component(name ${src} NAME_WE)
+  add_test(NAME py_${name} COMMAND ${ROCTOMAP_SYSTEM_PYTHON} ${src} --build-dir ${PROJECT_BINARY_DIR}
+           WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+  set_tests_properties(py_${name} PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 600)
+endforeach()
