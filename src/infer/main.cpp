@@ -1,1 +1,37 @@
-int main() { return 0; }
+// roctomap: long-term semantic mapping with a 3D lidar (Recurrent-OctoMap).
+#include <omp.h>
+#include <spdlog/spdlog.h>
+
+#include <CLI/CLI.hpp>
+#include <exception>
+
+#include "infer/commands.hpp"
+
+int main(int argc, char** argv) {
+  CLI::App app{
+      "roctomap: long-term semantic mapping with a single 3D lidar (Recurrent-OctoMap).\n"
+      "Single-scan detection (PointNet with objectness pooling), an OctoMap whose cells\n"
+      "fuse observations with a shared Nap-LSTM, and the engine that trains both.",
+      "roctomap"};
+  app.set_version_flag("--version", "roctomap 0.1.0");
+  app.require_subcommand(1);
+  int threads = 0;
+  app.add_option("--threads", threads, "OpenMP threads (default: all cores)")->check(CLI::NonNegativeNumber);
+  bool verbose = false;
+  app.add_flag("-v,--verbose", verbose, "Debug logging");
+  app.parse_complete_callback([&] {
+    if (threads > 0) omp_set_num_threads(threads);
+    spdlog::set_level(verbose ? spdlog::level::debug : spdlog::level::info);
+    spdlog::set_pattern("[%H:%M:%S] %^%l%$ %v");
+  });
+  roctomap::cli::add_train(app);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  } catch (const std::exception& e) {
+    spdlog::error("{}", e.what());
+    return 1;
+  }
+  return 0;
+}

@@ -10,11 +10,17 @@ namespace {
 
 constexpr std::size_t kAlign = 64;
 
-// Size classes: small blocks in 64-byte steps, large ones in 4 KiB pages, so a
-// request reuses a cached block of nearly the same size.
+// Size classes: small blocks in 64-byte steps, medium ones in 4 KiB pages,
+// blocks from 1 MiB on in eighths of their power of two, so that batches of
+// slightly different sizes (clusters of varying point counts) share blocks.
 std::size_t round_size(std::size_t bytes) {
   if (bytes == 0) bytes = 1;
-  const std::size_t step = bytes < 4096 ? kAlign : 4096;
+  std::size_t step = bytes < 4096 ? kAlign : 4096;
+  if (bytes >= (std::size_t{1} << 20)) {
+    std::size_t octave = std::size_t{1} << 20;
+    while (octave * 2 <= bytes) octave *= 2;
+    step = octave / 8;
+  }
   return (bytes + step - 1) / step * step;
 }
 
@@ -39,9 +45,10 @@ void* pool_alloc(std::size_t bytes, std::size_t* granted) {
   Pool& P = pool();
   {
     std::lock_guard<std::mutex> lock(P.mu);
-    // Accept a cached block up to 25% (plus a page) larger than asked for.
+    // Best fit among the cached blocks, accepting up to twice the size asked
+    // for: a reused block costs no page faults, a fresh one costs one per page.
     auto it = P.free_blocks.lower_bound(want);
-    if (it != P.free_blocks.end() && it->first <= want + want / 4 + 4096) {
+    if (it != P.free_blocks.end() && it->first <= 2 * want + 4096) {
       void* p = it->second;
       *granted = it->first;
       P.free_blocks.erase(it);

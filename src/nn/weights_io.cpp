@@ -238,10 +238,19 @@ void write_tensors(const File& f, const std::string& group, const std::string& k
   Handle g = create_group(f, group);
   Handle lcpl = checked(H5Pcreate(H5P_LINK_CREATE), H5Pclose, f, "cannot create a property list");
   check(H5Pset_create_intermediate_group(lcpl.get(), 1), f, "cannot set a property list");
+  std::set<std::string> all;
+  for (const auto& t : tensors) {
+    check_name(f, kind, t.name);
+    all.insert(t.name);
+  }
+  for (const auto& name : all)  // "a" and "a/b": a dataset cannot also be a group
+    for (size_t slash = name.find('/'); slash != std::string::npos; slash = name.find('/', slash + 1))
+      if (all.count(name.substr(0, slash)))
+        fail(f, kind + " '" + name + "' lies below " + kind + " '" + name.substr(0, slash) +
+                    "': a dataset cannot also be a group");
   Fnv1a sum;
   std::vector<std::string> names;
   for (const auto& [name, t] : tensors) {
-    check_name(f, kind, name);
     Handle space = create_space(t.shape().vec(), f);
     Handle d = checked(H5Dcreate2(g.get(), name.c_str(), H5T_IEEE_F32LE, space.get(), lcpl.get(), H5P_DEFAULT,
                                   H5P_DEFAULT),
@@ -401,6 +410,7 @@ std::map<std::string, std::string> read_string_attrs(const File& f, const std::s
 WeightsMeta read_meta(const File& f) {
   const hid_t root = f.id.get();
   WeightsMeta m;
+  if (H5Aexists(root, "format_version") <= 0) fail(f, "missing attribute 'format_version' (not a weight file)");
   const int64_t version = read_attr_int(f, root, "/", "format_version");
   if (version < INT_MIN || version > INT_MAX) fail(f, "format_version " + std::to_string(version) + " is out of range");
   m.format_version = static_cast<int>(version);
@@ -470,7 +480,8 @@ herr_t collect_dataset(hid_t group, const char* name, const H5L_info_t*, void* o
 // data in `want` order.
 std::vector<std::vector<float>> read_tensors(const File& f, const std::string& group, const std::string& kind,
                                              const std::vector<Expected>& want, const std::string& checksum_attr) {
-  if (!link_exists(f.id.get(), group)) fail(f, "missing group " + group);
+  if (!link_exists(f.id.get(), group))
+    fail(f, "missing group " + group + (group == "/optimizer" ? " (a weight file, not a checkpoint?)" : ""));
   std::vector<Handle> datasets;
   std::set<std::string> wanted;
   for (const auto& w : want) {

@@ -1,0 +1,10 @@
+#pragma once
+// Subcommands of the roctomap tool. Each registers its options on the app and
+// runs a library function; nothing here computes.
+#include <CLI/CLI.hpp>
+
+namespace roctomap::cli {
+
+void add_train(CLI::App& app);
+
+}  // namespace roctomap::cli

@@ -1,0 +1,231 @@
+#include "train/detector_training.hpp"
+
+#include <spdlog/spdlog.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "nn/optim.hpp"
+#include "nn/weights_io.hpp"
+#include "train/classes.hpp"
+#include "train/metrics_csv.hpp"
+#include "train/progress.hpp"
+
+namespace roctomap {
+namespace {
+
+constexpr float kPi = 3.14159265358979f;
+
+std::vector<float> inverse_frequency_weights(const std::vector<ObjectSample>& set) {
+  std::vector<double> count(kNumClasses, 0.0);
+  for (const auto& s : set)
+    if (s.label >= 0) count[s.label] += 1;
+  std::vector<float> w(kNumClasses, 1.0f);
+  const double total = static_cast<double>(set.size());
+  for (int c = 0; c < kNumClasses; ++c)
+    w[c] = count[c] > 0 ? static_cast<float>(total / (kNumClasses * count[c])) : 0.0f;
+  return w;
+}
+
+nn::WeightsMeta detector_meta(const nn::PointNet& model) {
+  nn::WeightsMeta meta;
+  meta.architecture = model.architecture();
+  meta.class_names = class_names();
+  meta.attributes["model"] = "detector";
+  meta.attributes["input_normalisation"] = "points centred on the cluster centroid";
+  return meta;
+}
+
+nlohmann::json epoch_json(const DetectorEpoch& e) {
+  return {{"epoch", e.epoch}, {"lr", e.lr}, {"train_loss", e.train_loss},
+          {"train_accuracy", e.train_accuracy}, {"val_loss", e.val_loss},
+          {"val_accuracy", e.val_accuracy}, {"val_mean_accuracy", e.val_mean_accuracy},
+          {"seconds", e.seconds}};
+}
+
+DetectorEpoch epoch_from_json(const nlohmann::json& j) {
+  DetectorEpoch e;
+  e.epoch = j.at("epoch");
+  e.lr = j.at("lr");
+  e.train_loss = j.at("train_loss");
+  e.train_accuracy = j.at("train_accuracy");
+  e.val_loss = j.at("val_loss");
+  e.val_accuracy = j.at("val_accuracy");
+  e.val_mean_accuracy = j.at("val_mean_accuracy");
+  e.seconds = j.at("seconds");
+  return e;
+}
+
+void write_metrics(const std::string& path, const std::vector<DetectorEpoch>& history) {
+  MetricsCsv csv({"epoch", "lr", "train_loss", "train_accuracy", "val_loss", "val_accuracy",
+                  "val_mean_accuracy", "seconds"});
+  for (const auto& e : history)
+    csv.add({static_cast<double>(e.epoch), e.lr, e.train_loss, e.train_accuracy, e.val_loss,
+             e.val_accuracy, e.val_mean_accuracy, e.seconds});
+  csv.write(path);
+}
+
+}  // namespace
+
+ClusterBatch make_batch(const std::vector<ObjectSample>& set, const std::vector<size_t>& order,
+                        size_t first, size_t last, nn::Rng* yaw_rng) {
+  ClusterBatch b;
+  size_t n = 0;
+  for (size_t i = first; i < last; ++i) n += set[order[i]].points.size() / 3;
+  b.points = nn::Tensor::empty(nn::Shape{static_cast<int64_t>(n), 3});
+  b.segment.reserve(n);
+  float* out = b.points.data();
+  std::vector<float> pts;
+  for (size_t i = first; i < last; ++i) {
+    const ObjectSample& s = set[order[i]];
+    pts = s.points;
+    centre_points(pts);
+    if (yaw_rng) rotate_yaw(pts, yaw_rng->uniform(-kPi, kPi));
+    std::copy(pts.begin(), pts.end(), out);
+    out += pts.size();
+    b.segment.insert(b.segment.end(), pts.size() / 3, static_cast<int32_t>(i - first));
+    b.labels.push_back(s.label);
+  }
+  return b;
+}
+
+ClusterEval evaluate_clusters(const nn::PointNet& model, const std::vector<ObjectSample>& set, int batch) {
+  ClusterEval ev;
+  ev.confusion.assign(kNumClasses, std::vector<int64_t>(kNumClasses, 0));
+  std::vector<size_t> order(set.size());
+  for (size_t i = 0; i < order.size(); ++i) order[i] = i;
+  double loss = 0;
+  int64_t counted = 0;
+  for (size_t first = 0; first < set.size(); first += batch) {
+    const size_t last = std::min(set.size(), first + batch);
+    ClusterBatch b = make_batch(set, order, first, last, nullptr);
+    nn::Tensor features, probs;
+    model.infer(b.points, b.segment, static_cast<int64_t>(last - first), &features, &probs);
+    for (size_t k = 0; k < last - first; ++k) {
+      const int y = b.labels[k];
+      if (y < 0) continue;
+      const float* p = probs.data() + k * kNumClasses;
+      const int pred = static_cast<int>(std::max_element(p, p + kNumClasses) - p);
+      ++ev.confusion[y][pred];
+      loss -= std::log(std::max(p[y], 1e-12f));
+      ++counted;
+    }
+  }
+  int64_t correct = 0, present = 0;
+  double mean_acc = 0;
+  for (int c = 0; c < kNumClasses; ++c) {
+    int64_t row = 0;
+    for (int64_t v : ev.confusion[c]) row += v;
+    correct += ev.confusion[c][c];
+    if (row > 0) {
+      mean_acc += static_cast<double>(ev.confusion[c][c]) / row;
+      ++present;
+    }
+  }
+  ev.loss = counted ? loss / counted : 0;
+  ev.accuracy = counted ? static_cast<double>(correct) / counted : 0;
+  ev.mean_accuracy = present ? mean_acc / present : 0;
+  return ev;
+}
+
+std::vector<DetectorEpoch> train_detector(nn::PointNet& model, const std::vector<ObjectSample>& train,
+                                          const std::vector<ObjectSample>& val,
+                                          const DetectorTrainConfig& cfg) {
+  namespace fs = std::filesystem;
+  if (train.empty()) throw std::invalid_argument("train_detector: no training clusters");
+  fs::create_directories(cfg.out_dir);
+  const std::string ckpt = (fs::path(cfg.out_dir) / "checkpoint.h5").string();
+  const std::string final_path = (fs::path(cfg.out_dir) / "detector.h5").string();
+  const std::string csv_path = (fs::path(cfg.out_dir) / "metrics.csv").string();
+
+  nn::ParamStore& store = model.store();
+  nn::Adam adam(store, nn::AdamOptions{.lr = cfg.lr});
+  std::vector<DetectorEpoch> history;
+  int start_epoch = 0;
+  if (cfg.resume && fs::exists(ckpt)) {
+    nn::CheckpointInfo info = nn::load_checkpoint(ckpt, store, adam, model.architecture());
+    start_epoch = static_cast<int>(info.epoch);
+    for (const auto& j : nlohmann::json::parse(info.extra.at("history"))) history.push_back(epoch_from_json(j));
+    spdlog::info("resuming detector training from {} after epoch {}", ckpt, start_epoch);
+  }
+  nn::NllOptions loss_opt;
+  loss_opt.ignore_index = kIgnoreLabel;
+  if (cfg.class_weights) loss_opt.class_weights = inverse_frequency_weights(train);
+
+  const size_t nbatches = (train.size() + cfg.batch - 1) / cfg.batch;
+  nn::Tape tape;
+  for (int epoch = start_epoch; epoch < cfg.epochs; ++epoch) {
+    // Each epoch's shuffle and augmentation depend on (seed, epoch) alone, so
+    // a resumed run sees exactly the batches of an uninterrupted one.
+    nn::Rng rng(cfg.seed * 1000003ull + static_cast<uint64_t>(epoch));
+    std::vector<size_t> order(train.size());
+    for (size_t i = 0; i < order.size(); ++i) order[i] = i;
+    for (size_t i = order.size(); i > 1; --i) std::swap(order[i - 1], order[rng.below(i)]);
+    adam.set_lr(nn::exponential_lr(cfg.lr, cfg.lr_decay, epoch));
+
+    ProgressBar bar("epoch " + std::to_string(epoch + 1) + "/" + std::to_string(cfg.epochs),
+                    static_cast<int64_t>(nbatches), cfg.progress ? stderr : nullptr);
+    double loss_sum = 0;
+    int64_t correct = 0, seen = 0;
+    for (size_t bi = 0; bi < nbatches; ++bi) {
+      const size_t first = bi * cfg.batch, last = std::min(train.size(), first + cfg.batch);
+      ClusterBatch b = make_batch(train, order, first, last, cfg.random_yaw ? &rng : nullptr);
+      store.zero_grad();
+      nn::PointNet::Output out = model.forward(&tape, b.points, b.segment, static_cast<int64_t>(last - first));
+      nn::Var loss = nn::cross_entropy(out.logits, b.labels, loss_opt);
+      tape.backward(loss);
+      tape.clear();
+      if (cfg.clip_grad_norm > 0) nn::clip_grad_norm(store, cfg.clip_grad_norm);
+      adam.step();
+      loss_sum += loss.value.at(0) * static_cast<double>(last - first);
+      for (size_t k = 0; k < last - first; ++k) {
+        const float* l = out.logits.value.data() + k * kNumClasses;
+        correct += (std::max_element(l, l + kNumClasses) - l) == b.labels[k];
+      }
+      seen += static_cast<int64_t>(last - first);
+      if (cfg.progress) {
+        char status[96];
+        std::snprintf(status, sizeof status, "loss %.4f acc %.3f", loss_sum / seen,
+                      static_cast<double>(correct) / seen);
+        bar.update(static_cast<int64_t>(bi + 1), status);
+      }
+    }
+    DetectorEpoch e;
+    e.epoch = epoch + 1;
+    e.lr = adam.lr();
+    e.train_loss = loss_sum / seen;
+    e.train_accuracy = static_cast<double>(correct) / seen;
+    if (!val.empty()) {
+      const ClusterEval ev = evaluate_clusters(model, val, cfg.batch);
+      e.val_loss = ev.loss;
+      e.val_accuracy = ev.accuracy;
+      e.val_mean_accuracy = ev.mean_accuracy;
+    }
+    e.seconds = bar.elapsed_seconds();
+    if (cfg.progress) {
+      char status[128];
+      std::snprintf(status, sizeof status, "loss %.4f acc %.3f | val loss %.4f acc %.3f",
+                    e.train_loss, e.train_accuracy, e.val_loss, e.val_accuracy);
+      bar.finish(status);
+    }
+    history.push_back(e);
+
+    nn::CheckpointInfo info;
+    info.meta = detector_meta(model);
+    info.epoch = epoch + 1;
+    info.optimizer_steps = adam.steps();
+    info.lr = adam.lr();
+    nlohmann::json hist = nlohmann::json::array();
+    for (const auto& h : history) hist.push_back(epoch_json(h));
+    info.extra["history"] = hist.dump();
+    nn::save_checkpoint(ckpt, store, adam, info);
+    write_metrics(csv_path, history);
+  }
+  nn::save_weights(final_path, store, detector_meta(model));
+  return history;
+}
+
+}  // namespace roctomap

@@ -1,0 +1,64 @@
+#pragma once
+// Training the single-scan classifier (PointNet with objectness pooling) on
+// labelled clusters: Eq. 5, mini-batches of clusters, Adam, exponential decay
+// of the learning rate per epoch, class weighting against imbalance, an
+// atomic checkpoint every epoch and exact resume.
+#include <cstdint>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "nn/models/pointnet.hpp"
+#include "train/synthetic_objects.hpp"
+
+namespace roctomap {
+
+struct DetectorTrainConfig {
+  // Optimisation (the paper: 20 epochs, lr 0.005, decay 0.95 per epoch).
+  int epochs = 20;
+  float lr = 0.005f;
+  float lr_decay = 0.95f;
+  int batch = 32;              // clusters per mini-batch
+  float clip_grad_norm = 0.0f; // 0: off
+  bool class_weights = true;   // inverse-frequency weights in the loss
+  bool random_yaw = true;      // augmentation about z
+  uint64_t seed = 1;
+  // Output: DIR/checkpoint.h5 (every epoch), DIR/detector.h5 (final),
+  // DIR/metrics.csv (one row per epoch).
+  std::string out_dir;
+  bool resume = false;         // continue from DIR/checkpoint.h5
+  bool progress = true;
+};
+
+struct DetectorEpoch {
+  int epoch = 0;  // 1-based
+  float lr = 0;
+  double train_loss = 0, train_accuracy = 0;
+  double val_loss = 0, val_accuracy = 0, val_mean_accuracy = 0;
+  double seconds = 0;
+};
+
+// Classification metrics of the model on a set of clusters.
+struct ClusterEval {
+  double loss = 0, accuracy = 0, mean_accuracy = 0;
+  std::vector<std::vector<int64_t>> confusion;  // [truth][predicted]
+};
+ClusterEval evaluate_clusters(const nn::PointNet& model, const std::vector<ObjectSample>& set, int batch);
+
+// Trains `model` (whose store is initialised, or restored when resuming) and
+// returns the metrics of every epoch so far (resumed epochs included).
+std::vector<DetectorEpoch> train_detector(nn::PointNet& model, const std::vector<ObjectSample>& train,
+                                          const std::vector<ObjectSample>& val,
+                                          const DetectorTrainConfig& cfg);
+
+// Packs clusters [first, last) of `set` (in `order`) into one batch:
+// centred points [N, 3], segment ids and labels.
+struct ClusterBatch {
+  nn::Tensor points;
+  std::vector<int32_t> segment;
+  std::vector<int32_t> labels;
+};
+ClusterBatch make_batch(const std::vector<ObjectSample>& set, const std::vector<size_t>& order,
+                        size_t first, size_t last, nn::Rng* yaw_rng);
+
+}  // namespace roctomap

@@ -1,0 +1,38 @@
+#pragma once
+// Simulated single-scan object clusters, as a 32-beam lidar sees them from a
+// distance: points on the surfaces facing the sensor, thinned with range, with
+// range noise. Used to pretrain the detector where no KITTI directory is given.
+#include <cstdint>
+#include <vector>
+
+#include "nn/rng.hpp"
+
+namespace roctomap {
+
+struct ObjectSample {
+  std::vector<float> points;  // [n, 3] x, y, z in the sensor frame
+  int label = 0;              // Class
+};
+
+struct SyntheticObjectConfig {
+  float min_range = 4.0f;   // m, sensor to object centre
+  float max_range = 30.0f;
+  float range_noise = 0.02f;  // m, std-dev along the ray
+  int max_points = 512;       // per cluster (random subset beyond)
+  int min_points = 24;
+};
+
+// One cluster of the given class at a random range, bearing and yaw.
+ObjectSample simulate_object(int label, const SyntheticObjectConfig& cfg, nn::Rng& rng);
+
+// `per_class` samples of every class, shuffled.
+std::vector<ObjectSample> simulate_object_set(int per_class, const SyntheticObjectConfig& cfg,
+                                              uint64_t seed);
+
+// Centres a cluster on its centroid (the detector's input normalisation).
+void centre_points(std::vector<float>& points);
+
+// Rotates a cluster about the z axis (augmentation).
+void rotate_yaw(std::vector<float>& points, float yaw);
+
+}  // namespace roctomap
