@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Installs every Debian package that roctomap's build, tests and benchmarks need.
-# Idempotent: packages already present are left as they are. Run as root.
+# Idempotent: packages already present are left as they are. Runs apt-get as
+# root (through sudo when started as another user).
 set -euo pipefail
 
 PACKAGES=(
@@ -35,13 +36,17 @@ if [ ${#missing[@]} -eq 0 ]; then
   exit 0
 fi
 
+SUDO=()
 if [ "$(id -u)" -ne 0 ]; then
-  echo "setup: missing packages: ${missing[*]}; run this script as root" >&2
-  exit 1
+  if command -v sudo >/dev/null 2>&1; then
+    SUDO=(sudo)
+  else
+    echo "setup: missing packages: ${missing[*]}; run this script as root" >&2
+    exit 1
+  fi
 fi
 
 echo "setup: installing ${missing[*]}"
-export DEBIAN_FRONTEND=noninteractive
-apt-get update -qq
-apt-get install -y -qq --no-install-recommends "${missing[@]}"
+"${SUDO[@]}" env DEBIAN_FRONTEND=noninteractive apt-get update -qq
+"${SUDO[@]}" env DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends "${missing[@]}"
 echo "setup: done"
