@@ -23,3 +23,8 @@ foreach(src ${ROCTOMAP_PY_TESTS})
            WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
   set_tests_properties(py_${name} PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 600)
 endforeach()
+
+# Writes the models, inputs and results that tests/python/test_torch_reference.py
+# replays in PyTorch.
+add_executable(dump_reference reference/dump_reference.cpp)
+target_link_libraries(dump_reference PRIVATE roctomap_nn)

@@ -69,7 +69,8 @@ void check_output_dir(const std::string& path) {
   const std::string dir = dir_of(path);
   struct stat st {};
   if (::stat(dir.c_str(), &st) != 0) {
-    if (errno == ENOENT) throw std::runtime_error("cannot write '" + path + "': directory '" + dir + "' does not exist");
+    if (errno == ENOENT)
+      throw std::runtime_error("cannot write '" + path + "': directory '" + dir + "' does not exist");
     fail(path, "directory '" + dir + "'", errno);
   }
   if (!S_ISDIR(st.st_mode)) throw std::runtime_error("cannot write '" + path + "': '" + dir + "' is not a directory");

@@ -105,8 +105,10 @@ Var log_softmax(const Var& x) {
     for (int64_t c = 1; c < C; ++c) mx = std::max(mx, xr[c]);
     double z = 0;
     for (int64_t c = 0; c < C; ++c) z += std::exp(xr[c] - mx);
-    const float lse = mx + static_cast<float>(std::log(z));
-    for (int64_t c = 0; c < C; ++c) yp[r * C + c] = xr[c] - lse;
+    // (x - max) - log(z): x - max is exact, while rounding max + log(z) to a
+    // float would cost up to half an ulp of |max| in every output.
+    const float log_z = static_cast<float>(std::log(z));
+    for (int64_t c = 0; c < C; ++c) yp[r * C + c] = (xr[c] - mx) - log_z;
   }
   if (!any_recorded({&x})) return Var(y);
   const int xid = x.id;

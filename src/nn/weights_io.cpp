@@ -16,8 +16,7 @@
 namespace roctomap::nn {
 namespace {
 
-static_assert(std::endian::native == std::endian::little,
-              "the checksum is defined over little-endian float32 bytes");
+static_assert(std::endian::native == std::endian::little, "the checksum is defined over little-endian float32 bytes");
 
 // ---------------------------------------------------------------- HDF5 plumbing
 
@@ -189,11 +188,11 @@ Handle create_space(const std::vector<int64_t>& dims, const File& f) {
                  "cannot create a dataspace");
 }
 
-void write_attr(const File& f, hid_t loc, const std::string& obj, const std::string& name,
-                hid_t file_type, hid_t mem_type, const void* value) {
+void write_attr(const File& f, hid_t loc, const std::string& obj, const std::string& name, hid_t file_type,
+                hid_t mem_type, const void* value) {
   Handle space = create_space({}, f);
-  Handle a = checked(H5Acreate2(loc, name.c_str(), file_type, space.get(), H5P_DEFAULT, H5P_DEFAULT),
-                     H5Aclose, f, "cannot create " + attr_label(obj, name));
+  Handle a = checked(H5Acreate2(loc, name.c_str(), file_type, space.get(), H5P_DEFAULT, H5P_DEFAULT), H5Aclose, f,
+                     "cannot create " + attr_label(obj, name));
   check(H5Awrite(a.get(), mem_type, value), f, "cannot write " + attr_label(obj, name));
 }
 
@@ -205,9 +204,10 @@ void write_attr_strings(const File& f, hid_t loc, const std::string& obj, const 
     ptrs.push_back(v.c_str());
   }
   Handle type = string_type();
-  Handle space = create_space(scalar ? std::vector<int64_t>{} : std::vector<int64_t>{static_cast<int64_t>(values.size())}, f);
-  Handle a = checked(H5Acreate2(loc, name.c_str(), type.get(), space.get(), H5P_DEFAULT, H5P_DEFAULT),
-                     H5Aclose, f, "cannot create " + attr_label(obj, name));
+  Handle space =
+      create_space(scalar ? std::vector<int64_t>{} : std::vector<int64_t>{static_cast<int64_t>(values.size())}, f);
+  Handle a = checked(H5Acreate2(loc, name.c_str(), type.get(), space.get(), H5P_DEFAULT, H5P_DEFAULT), H5Aclose, f,
+                     "cannot create " + attr_label(obj, name));
   if (!ptrs.empty()) check(H5Awrite(a.get(), type.get(), ptrs.data()), f, "cannot write " + attr_label(obj, name));
 }
 
@@ -252,9 +252,9 @@ void write_tensors(const File& f, const std::string& group, const std::string& k
   std::vector<std::string> names;
   for (const auto& [name, t] : tensors) {
     Handle space = create_space(t.shape().vec(), f);
-    Handle d = checked(H5Dcreate2(g.get(), name.c_str(), H5T_IEEE_F32LE, space.get(), lcpl.get(), H5P_DEFAULT,
-                                  H5P_DEFAULT),
-                       H5Dclose, f, "cannot create dataset " + group + "/" + name + " for " + kind + " '" + name + "'");
+    Handle d =
+        checked(H5Dcreate2(g.get(), name.c_str(), H5T_IEEE_F32LE, space.get(), lcpl.get(), H5P_DEFAULT, H5P_DEFAULT),
+                H5Dclose, f, "cannot create dataset " + group + "/" + name + " for " + kind + " '" + name + "'");
     if (t.numel() > 0)
       check(H5Dwrite(d.get(), H5T_NATIVE_FLOAT, H5S_ALL, H5S_ALL, H5P_DEFAULT, t.data()), f,
             "cannot write dataset " + group + "/" + name);
@@ -335,8 +335,8 @@ void read_attr_number(const File& f, hid_t loc, const std::string& obj, const st
   Handle a = open_attr(f, loc, obj, name);
   Handle type = checked(H5Aget_type(a.get()), H5Tclose, f, "cannot read the type of " + label);
   if (H5Tget_class(type.get()) != want)
-    fail(f, label + ": expected " + (want == H5T_INTEGER ? "an integer" : "a float") + ", found " +
-                type_desc(type.get()));
+    fail(f,
+         label + ": expected " + (want == H5T_INTEGER ? "an integer" : "a float") + ", found " + type_desc(type.get()));
   Handle space = checked(H5Aget_space(a.get()), H5Sclose, f, "cannot read the dataspace of " + label);
   const hssize_t n = H5Sget_simple_extent_npoints(space.get());
   if (n != 1) fail(f, label + ": expected one value, found " + std::to_string(n));
@@ -349,13 +349,11 @@ int64_t read_attr_int(const File& f, hid_t loc, const std::string& obj, const st
   return v;
 }
 
-std::vector<std::string> read_attr_strings(const File& f, hid_t loc, const std::string& obj,
-                                           const std::string& name) {
+std::vector<std::string> read_attr_strings(const File& f, hid_t loc, const std::string& obj, const std::string& name) {
   const std::string label = attr_label(obj, name);
   Handle a = open_attr(f, loc, obj, name);
   Handle type = checked(H5Aget_type(a.get()), H5Tclose, f, "cannot read the type of " + label);
-  if (H5Tget_class(type.get()) != H5T_STRING)
-    fail(f, label + ": expected a string, found " + type_desc(type.get()));
+  if (H5Tget_class(type.get()) != H5T_STRING) fail(f, label + ": expected a string, found " + type_desc(type.get()));
   Handle space = checked(H5Aget_space(a.get()), H5Sclose, f, "cannot read the dataspace of " + label);
   const hssize_t n = H5Sget_simple_extent_npoints(space.get());
   if (n < 0) fail_h5(f, "cannot read the dataspace of " + label);
@@ -457,8 +455,7 @@ Handle open_tensor(const File& f, const std::string& group, const std::string& k
     }
     default: fail(f, label + ": " + dpath + " holds no data");
   }
-  if (found != want.shape.vec())
-    fail(f, label + ": expected shape " + want.shape.str() + ", found " + dims_str(found));
+  if (found != want.shape.vec()) fail(f, label + ": expected shape " + want.shape.str() + ", found " + dims_str(found));
   return d;
 }
 
@@ -521,8 +518,8 @@ std::vector<std::vector<float>> read_tensors(const File& f, const std::string& g
   uint64_t stored = 0;
   read_attr_number(f, f.id.get(), "/", checksum_attr, H5T_INTEGER, H5T_NATIVE_UINT64, &stored);
   if (stored != sum.h)
-    fail(f, "checksum mismatch: file is corrupt (" + group + ": stored " + hex(stored) + ", computed " +
-                hex(sum.h) + ")");
+    fail(f,
+         "checksum mismatch: file is corrupt (" + group + ": stored " + hex(stored) + ", computed " + hex(sum.h) + ")");
   return data;
 }
 

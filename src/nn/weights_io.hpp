@@ -40,8 +40,7 @@ void save_weights(const std::string& path, ParamStore& params, const WeightsMeta
 // Fills the store, whose entries (names, shapes) are already registered. The
 // file must have this format version, the expected architecture (when given),
 // exactly the store's parameters with the same shapes, and a valid checksum.
-WeightsMeta load_weights(const std::string& path, ParamStore& params,
-                         const std::string& expected_architecture = "");
+WeightsMeta load_weights(const std::string& path, ParamStore& params, const std::string& expected_architecture = "");
 
 // Reads the meta only (no parameter data, no checks beyond readability).
 WeightsMeta read_weights_meta(const std::string& path);
@@ -59,8 +58,7 @@ struct CheckpointInfo {
 // A weight file plus /optimizer/<name> for every tensor of opt.state(), and the
 // info fields. opt's own steps() and lr() are what is saved as
 // optimizer_steps and lr; info.optimizer_steps and info.lr are ignored.
-void save_checkpoint(const std::string& path, ParamStore& params, Optimizer& opt,
-                     const CheckpointInfo& info);
+void save_checkpoint(const std::string& path, ParamStore& params, Optimizer& opt, const CheckpointInfo& info);
 
 // Restores the parameters, the optimizer state, steps and lr, with the checks
 // of load_weights plus the same for the optimizer state.

@@ -1,0 +1,373 @@
+#include "train/plot.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <limits>
+#include <stdexcept>
+
+namespace roctomap {
+namespace {
+
+constexpr Rgb kWhite{255, 255, 255};
+constexpr Rgb kInk{20, 20, 20};          // text, axes frame, ticks
+constexpr Rgb kGrid{228, 228, 228};
+constexpr Rgb kLegendEdge{160, 160, 160};
+
+constexpr int kPad = 10;        // outer margin, pixels
+constexpr int kTickLen = 4;
+constexpr int kLineWidth = 2;
+constexpr int kMarkerEvery = 8;  // markers only while points are >= this many pixels apart on average
+
+struct Range {
+  double lo, hi;
+};
+
+// A tick at value (in axis units: log10(x) on a log axis) with its text.
+struct Tick {
+  double value;
+  std::string label;
+};
+
+// The plot area in pixels (inclusive corners) and the axis ranges it shows.
+struct Frame {
+  int x0, y0, x1, y1;
+  Range xr, yr;
+};
+
+double px_x(const Frame& f, double ax) { return f.x0 + (ax - f.xr.lo) / (f.xr.hi - f.xr.lo) * (f.x1 - f.x0); }
+double px_y(const Frame& f, double ay) { return f.y1 - (ay - f.yr.lo) / (f.yr.hi - f.yr.lo) * (f.y1 - f.y0); }
+
+// ---- Numbers and ticks ---------------------------------------------------
+
+// "1e4", "2.5e-4": %e without the '+' and the exponent's leading zeros.
+std::string compact_exponent(const char* s) {
+  const std::string t(s);
+  const auto e = t.find('e');
+  if (e == std::string::npos) return t;
+  return t.substr(0, e) + "e" + std::to_string(std::atoi(t.c_str() + e + 1));
+}
+
+// The fewest digits that show v to within a thousandth of the tick step:
+// 0.5, 10, 250, 1e4, 1.25e4, 0.001, 1e-4.
+std::string format_number(double v, double step) {
+  if (v == 0 || std::abs(v) < std::abs(step) * 1e-9) return "0";
+  const double a = std::abs(v);
+  const double tol = step != 0 ? std::abs(step) * 1e-3 : a * 1e-6;
+  const bool sci = a >= 1e4 || a < 1e-3;
+  char buf[64];
+  for (int digits = 0; digits <= 12; ++digits) {
+    std::snprintf(buf, sizeof buf, sci ? "%.*e" : "%.*f", digits, v);
+    if (std::abs(std::strtod(buf, nullptr) - v) <= tol) break;
+  }
+  return sci ? compact_exponent(buf) : std::string(buf);
+}
+
+// 1, 2 or 5 times a power of ten, nearest to raw.
+double nice_step(double raw) {
+  const double mag = std::pow(10.0, std::floor(std::log10(raw)));
+  const double f = raw / mag;
+  return (f < 1.5 ? 1 : f < 3.5 ? 2 : f < 7.5 ? 5 : 10) * mag;
+}
+
+// About five ticks at multiples of a nice step inside r.
+std::vector<Tick> linear_ticks(Range r) {
+  const double step = nice_step((r.hi - r.lo) / 4);
+  std::vector<Tick> ticks;
+  const auto k0 = static_cast<long long>(std::ceil(r.lo / step - 1e-9));
+  const auto k1 = static_cast<long long>(std::floor(r.hi / step + 1e-9));
+  for (long long k = k0; k <= k1; ++k) {
+    const double v = static_cast<double>(k) * step;  // not accumulated: no drift
+    ticks.push_back({v, format_number(v, step)});
+  }
+  return ticks;
+}
+
+// r in decades (log10 units). Wide ranges: powers of ten (every m-th one when
+// there are many); about one decade: 1, 2, 5 per decade; narrower: linear
+// ticks of the plain values.
+std::vector<Tick> log_ticks(Range r) {
+  const double decades = r.hi - r.lo;
+  std::vector<Tick> ticks;
+  if (decades < 0.7) {
+    for (const Tick& t : linear_ticks({std::pow(10.0, r.lo), std::pow(10.0, r.hi)}))
+      if (t.value > 0) ticks.push_back({std::log10(t.value), t.label});
+    return ticks;
+  }
+  const int e0 = static_cast<int>(std::floor(r.lo)), e1 = static_cast<int>(std::ceil(r.hi));
+  const int every = std::max(1, static_cast<int>(std::ceil((e1 - e0 + 1) / 8.0)));
+  const std::vector<double> mantissas = decades < 2 ? std::vector<double>{1, 2, 5} : std::vector<double>{1};
+  for (int e = e0; e <= e1; ++e) {
+    if (e % every != 0) continue;
+    for (double m : mantissas) {
+      const double v = m * std::pow(10.0, e);
+      const double lv = std::log10(v);
+      if (lv >= r.lo - 1e-9 && lv <= r.hi + 1e-9) ticks.push_back({lv, format_number(v, v)});
+    }
+  }
+  return ticks;
+}
+
+// ---- Ranges ----------------------------------------------------------------
+
+bool valid_point(double x, double y, bool log_x) { return std::isfinite(x) && std::isfinite(y) && (!log_x || x > 0); }
+
+// Half-width used to open up a zero-width range around v.
+double degenerate_pad(double v, bool log_axis) {
+  if (log_axis) return 0.5;  // half a decade
+  return v == 0 ? 1.0 : std::abs(v) * 0.1;
+}
+
+// lo, hi: data bounds (lo > hi when there is no data). fixed_lo / fixed_hi stay put;
+// the free ends get a margin of frac of the span.
+Range axis_range(double lo, double hi, std::optional<double> fixed_lo, std::optional<double> fixed_hi, bool log_axis,
+                 double frac) {
+  const bool have_data = lo <= hi;
+  if (!have_data) lo = 0, hi = 1;
+  if (fixed_lo) lo = *fixed_lo;
+  if (fixed_hi) hi = *fixed_hi;
+  if (fixed_lo && fixed_hi && !(lo < hi))
+    throw std::invalid_argument("line_plot: y_min (" + format_number(lo, 0) + ") must be below y_max (" +
+                                format_number(hi, 0) + ")");
+  if (!(hi > lo)) {  // a single value, or a fixed end past all the data
+    if (fixed_lo) return {lo, lo + degenerate_pad(lo, log_axis)};
+    if (fixed_hi) return {hi - degenerate_pad(hi, log_axis), hi};
+    const double d = degenerate_pad(lo, log_axis);
+    return {lo - d, hi + d};
+  }
+  if (!have_data) return {lo, hi};
+  const double m = (hi - lo) * frac;
+  return {fixed_lo ? lo : lo - m, fixed_hi ? hi : hi + m};
+}
+
+std::optional<double> finite_or_none(std::optional<double> v) {
+  return v && std::isfinite(*v) ? v : std::nullopt;
+}
+
+// ---- Drawing helpers -------------------------------------------------------
+
+// Liang-Barsky: clips the segment to the plot area; false when nothing is left.
+bool clip_segment(const Frame& f, double& xa, double& ya, double& xb, double& yb) {
+  const double dx = xb - xa, dy = yb - ya;
+  double t0 = 0, t1 = 1;
+  const double p[4] = {-dx, dx, -dy, dy};
+  const double q[4] = {xa - f.x0, f.x1 - xa, ya - f.y0, f.y1 - ya};
+  for (int i = 0; i < 4; ++i) {
+    if (p[i] == 0) {
+      if (q[i] < 0) return false;
+      continue;
+    }
+    const double t = q[i] / p[i];
+    if (p[i] < 0) t0 = std::max(t0, t);
+    else t1 = std::min(t1, t);
+    if (t0 > t1) return false;
+  }
+  const double x0 = xa + t0 * dx, y0 = ya + t0 * dy;
+  xb = xa + t1 * dx, yb = ya + t1 * dy;
+  xa = x0, ya = y0;
+  return true;
+}
+
+void draw_marker(Image& img, int cx, int cy, Rgb c) {
+  for (int dy = -2; dy <= 2; ++dy)
+    for (int dx = -2; dx <= 2; ++dx)
+      if (dx * dx + dy * dy <= 6) img.set(cx + dx, cy + dy, c);  // a 5-pixel disc
+}
+
+// Text turned 90 degrees counter-clockwise (reads bottom to top); (x, y) is
+// the top-left of the turned text's box.
+void draw_text_up(Image& img, int x, int y, const std::string& text, Rgb c) {
+  const int w = text_width(text), h = text_height() + text_descent();
+  Image flat(w, h, kWhite);
+  draw_text(flat, 0, 0, text, kInk);
+  for (int ty = 0; ty < h; ++ty)
+    for (int tx = 0; tx < w; ++tx)
+      if (flat.get(tx, ty) == kInk) img.set(x + ty, y + w - 1 - tx, c);
+}
+
+// A series in pixel coordinates: its valid points, in order.
+std::vector<std::pair<double, double>> to_pixels(const Frame& f, const Series& s, bool log_x) {
+  std::vector<std::pair<double, double>> pts;
+  for (size_t i = 0; i < s.x.size(); ++i)
+    if (valid_point(s.x[i], s.y[i], log_x)) pts.emplace_back(px_x(f, log_x ? std::log10(s.x[i]) : s.x[i]), px_y(f, s.y[i]));
+  return pts;
+}
+
+// Consecutive valid points are joined, so NaN gaps are bridged.
+void draw_series(Image& img, const Frame& f, const std::vector<std::pair<double, double>>& pts, Rgb c) {
+  for (size_t i = 1; i < pts.size(); ++i) {
+    double xa = pts[i - 1].first, ya = pts[i - 1].second, xb = pts[i].first, yb = pts[i].second;
+    if (clip_segment(f, xa, ya, xb, yb))
+      draw_line(img, static_cast<int>(std::lround(xa)), static_cast<int>(std::lround(ya)),
+                static_cast<int>(std::lround(xb)), static_cast<int>(std::lround(yb)), c, kLineWidth);
+  }
+  if (pts.empty() || static_cast<int>(pts.size()) * kMarkerEvery > f.x1 - f.x0 + 1) return;
+  for (const auto& [x, y] : pts)
+    if (x >= f.x0 && x <= f.x1 && y >= f.y0 && y <= f.y1)
+      draw_marker(img, static_cast<int>(std::lround(x)), static_cast<int>(std::lround(y)), c);
+}
+
+// Points along the drawn curves, every few pixels: what a legend would hide.
+std::vector<std::pair<double, double>> curve_samples(const Frame& f,
+                                                     const std::vector<std::vector<std::pair<double, double>>>& curves) {
+  std::vector<std::pair<double, double>> out;
+  for (const auto& pts : curves) {
+    for (size_t i = 0; i < pts.size(); ++i) {
+      out.push_back(pts[i]);
+      if (i == 0) continue;
+      double xa = pts[i - 1].first, ya = pts[i - 1].second, xb = pts[i].first, yb = pts[i].second;
+      if (!clip_segment(f, xa, ya, xb, yb)) continue;
+      const int n = static_cast<int>(std::hypot(xb - xa, yb - ya) / 3);
+      for (int k = 1; k < n; ++k) out.emplace_back(xa + (xb - xa) * k / n, ya + (yb - ya) * k / n);
+    }
+  }
+  return out;
+}
+
+// The legend box in the corner of the plot area that covers the fewest
+// curve samples (ties: top-right, top-left, bottom-right, bottom-left).
+void draw_legend(Image& img, const Frame& f, const std::vector<Series>& series,
+                 const std::vector<std::vector<std::pair<double, double>>>& curves) {
+  constexpr int kInner = 6, kRow = 12, kSwatch = 18, kInset = 8;
+  int names = 0, name_w = 0;
+  for (const Series& s : series)
+    if (!s.name.empty()) ++names, name_w = std::max(name_w, text_width(s.name));
+  if (names == 0) return;
+  const int w = kInner + kSwatch + 6 + name_w + kInner;
+  const int h = 2 * kInner + names * kRow - (kRow - text_height());
+  const int left = f.x0 + kInset, right = f.x1 - kInset - w + 1;
+  const int top = f.y0 + kInset, bottom = f.y1 - kInset - h + 1;
+  const std::pair<int, int> corners[] = {{right, top}, {left, top}, {right, bottom}, {left, bottom}};
+
+  const auto samples = curve_samples(f, curves);
+  int bx = right, by = top;
+  size_t best = std::numeric_limits<size_t>::max();
+  for (const auto& [cx, cy] : corners) {
+    size_t hidden = 0;
+    for (const auto& [x, y] : samples)
+      if (x >= cx - 3 && x <= cx + w + 3 && y >= cy - 3 && y <= cy + h + 3) ++hidden;
+    if (hidden < best) best = hidden, bx = cx, by = cy;
+  }
+
+  fill_rect(img, bx, by, w, h, kWhite);
+  draw_rect(img, bx, by, w, h, kLegendEdge);
+  int row = 0;
+  for (const Series& s : series) {
+    if (s.name.empty()) continue;
+    const int ty = by + kInner + row * kRow;
+    const int mid = ty + text_height() / 2;
+    draw_line(img, bx + kInner, mid, bx + kInner + kSwatch - 1, mid, s.color, kLineWidth);
+    draw_marker(img, bx + kInner + kSwatch / 2, mid, s.color);
+    draw_text(img, bx + kInner + kSwatch + 6, ty, s.name, kInk);
+    ++row;
+  }
+}
+
+}  // namespace
+
+Image line_plot(const std::vector<Series>& series, const PlotOptions& options) {
+  const bool log_x = options.log_x;
+  for (const Series& s : series)
+    if (s.x.size() != s.y.size())
+      throw std::invalid_argument("line_plot: series '" + s.name + "' has " + std::to_string(s.x.size()) +
+                                  " x values and " + std::to_string(s.y.size()) + " y values");
+
+  // Data bounds in axis units, then the axis ranges and their ticks.
+  constexpr double inf = std::numeric_limits<double>::infinity();
+  double xlo = inf, xhi = -inf, ylo = inf, yhi = -inf;
+  for (const Series& s : series)
+    for (size_t i = 0; i < s.x.size(); ++i) {
+      if (!valid_point(s.x[i], s.y[i], log_x)) continue;
+      const double ax = log_x ? std::log10(s.x[i]) : s.x[i];
+      xlo = std::min(xlo, ax), xhi = std::max(xhi, ax);
+      ylo = std::min(ylo, s.y[i]), yhi = std::max(yhi, s.y[i]);
+    }
+  Frame f{};
+  f.xr = axis_range(xlo, xhi, std::nullopt, std::nullopt, log_x, 0.03);
+  f.yr = axis_range(ylo, yhi, finite_or_none(options.y_min), finite_or_none(options.y_max), false, 0.05);
+  const std::vector<Tick> xt = log_x ? log_ticks(f.xr) : linear_ticks(f.xr);
+  const std::vector<Tick> yt = linear_ticks(f.yr);
+
+  // Layout: margins sized to the text around the plot area.
+  const int th = text_height();
+  int ytick_w = 0;
+  for (const Tick& t : yt) ytick_w = std::max(ytick_w, text_width(t.label));
+  const int last_xtick_w = xt.empty() ? 0 : text_width(xt.back().label);
+  const int top = options.title.empty() ? kPad + 4 : kPad + text_height(2) + kPad;
+  const int left = kPad + (options.y_label.empty() ? 0 : th + 8) + ytick_w + 4 + kTickLen;
+  const int bottom = kTickLen + 4 + th + (options.x_label.empty() ? 0 : 8 + th) + kPad;
+  const int right = std::max(kPad + 6, last_xtick_w / 2 + 4);
+  f.x0 = left, f.y0 = top, f.x1 = options.width - 1 - right, f.y1 = options.height - 1 - bottom;
+  if (f.x1 - f.x0 < 20 || f.y1 - f.y0 < 20)
+    throw std::invalid_argument("line_plot: " + std::to_string(options.width) + "x" + std::to_string(options.height) +
+                                " is too small for the axes");
+
+  Image img(options.width, options.height, kWhite);
+
+  // Grid
+  for (const Tick& t : xt) {
+    const int x = static_cast<int>(std::lround(px_x(f, t.value)));
+    if (x > f.x0 && x < f.x1) draw_line(img, x, f.y0 + 1, x, f.y1 - 1, kGrid);
+  }
+  for (const Tick& t : yt) {
+    const int y = static_cast<int>(std::lround(px_y(f, t.value)));
+    if (y > f.y0 && y < f.y1) draw_line(img, f.x0 + 1, y, f.x1 - 1, y, kGrid);
+  }
+
+  // Curves
+  std::vector<std::vector<std::pair<double, double>>> curves;
+  for (const Series& s : series) {
+    curves.push_back(to_pixels(f, s, log_x));
+    draw_series(img, f, curves.back(), s.color);
+  }
+
+  // Axes: frame, ticks, tick labels (a label that would touch the previous one is left out)
+  draw_rect(img, f.x0, f.y0, f.x1 - f.x0 + 1, f.y1 - f.y0 + 1, kInk);
+  int last_right = std::numeric_limits<int>::min();
+  for (const Tick& t : xt) {
+    const int x = static_cast<int>(std::lround(px_x(f, t.value)));
+    draw_line(img, x, f.y1 + 1, x, f.y1 + kTickLen, kInk);
+    const int w = text_width(t.label), lx = x - w / 2;
+    if (lx < last_right + 6) continue;
+    draw_text(img, lx, f.y1 + kTickLen + 4, t.label, kInk);
+    last_right = lx + w;
+  }
+  int last_top = std::numeric_limits<int>::max();
+  for (const Tick& t : yt) {
+    const int y = static_cast<int>(std::lround(px_y(f, t.value)));
+    draw_line(img, f.x0 - kTickLen, y, f.x0 - 1, y, kInk);
+    const int ly = y - th / 2;
+    if (ly + th + 3 > last_top) continue;
+    draw_text(img, f.x0 - kTickLen - 4 - text_width(t.label), ly, t.label, kInk);
+    last_top = ly;
+  }
+
+  // Title and axis labels
+  if (!options.title.empty()) {
+    const int w = text_width(options.title, 2);
+    draw_text(img, std::max(kPad, (options.width - w) / 2), kPad, options.title, kInk, 2);
+  }
+  if (!options.x_label.empty()) {
+    const int w = text_width(options.x_label);
+    draw_text(img, std::max(kPad, (f.x0 + f.x1 - w) / 2), options.height - kPad - th, options.x_label, kInk);
+  }
+  if (!options.y_label.empty()) {
+    const int w = text_width(options.y_label);
+    draw_text_up(img, kPad, std::max(kPad, (f.y0 + f.y1 - w) / 2), options.y_label, kInk);
+  }
+
+  draw_legend(img, f, series, curves);
+  return img;
+}
+
+void save_line_plot(const std::string& path, const std::vector<Series>& series, const PlotOptions& options) {
+  write_png(line_plot(series, options), path);
+}
+
+std::vector<Rgb> default_palette() {
+  return {{31, 119, 180}, {255, 127, 14}, {44, 160, 44},  {214, 39, 40},   {148, 103, 189},
+          {140, 86, 75},  {227, 119, 194}, {127, 127, 127}, {188, 189, 34}, {23, 190, 207}};
+}
+
+}  // namespace roctomap
