@@ -12,6 +12,7 @@
 #include "nn/weights_io.hpp"
 #include "train/classes.hpp"
 #include "train/metrics_csv.hpp"
+#include "train/plot.hpp"
 #include "train/progress.hpp"
 
 namespace roctomap {
@@ -66,6 +67,32 @@ void write_metrics(const std::string& path, const std::vector<DetectorEpoch>& hi
     csv.add({static_cast<double>(e.epoch), e.lr, e.train_loss, e.train_accuracy, e.val_loss,
              e.val_accuracy, e.val_mean_accuracy, e.seconds});
   csv.write(path);
+}
+
+// Learning curves as images beside the CSV: loss.png and accuracy.png.
+void write_curves(const std::string& dir, const std::vector<DetectorEpoch>& history) {
+  namespace fs = std::filesystem;
+  const std::vector<Rgb> palette = default_palette();
+  Series tl{"train", {}, {}, palette[0]}, vl{"validation", {}, {}, palette[1]};
+  Series ta{"train", {}, {}, palette[0]}, va{"validation", {}, {}, palette[1]};
+  for (const auto& e : history) {
+    for (Series* s : {&tl, &vl, &ta, &va}) s->x.push_back(e.epoch);
+    tl.y.push_back(e.train_loss);
+    vl.y.push_back(e.val_loss);
+    ta.y.push_back(e.train_accuracy);
+    va.y.push_back(e.val_accuracy);
+  }
+  PlotOptions loss_plot;
+  loss_plot.title = "Detector training: loss";
+  loss_plot.x_label = "epoch";
+  loss_plot.y_label = "cross-entropy";
+  save_line_plot((fs::path(dir) / "loss.png").string(), {tl, vl}, loss_plot);
+  PlotOptions acc_plot = loss_plot;
+  acc_plot.title = "Detector training: accuracy";
+  acc_plot.y_label = "accuracy";
+  acc_plot.y_min = 0.0;
+  acc_plot.y_max = 1.0;
+  save_line_plot((fs::path(dir) / "accuracy.png").string(), {ta, va}, acc_plot);
 }
 
 }  // namespace
@@ -223,6 +250,7 @@ std::vector<DetectorEpoch> train_detector(nn::PointNet& model, const std::vector
     info.extra["history"] = hist.dump();
     nn::save_checkpoint(ckpt, store, adam, info);
     write_metrics(csv_path, history);
+    write_curves(cfg.out_dir, history);
   }
   nn::save_weights(final_path, store, detector_meta(model));
   return history;

@@ -24,7 +24,7 @@ struct DetectorTrainConfig {
   bool random_yaw = true;      // augmentation about z
   uint64_t seed = 1;
   // Output: DIR/checkpoint.h5 (every epoch), DIR/detector.h5 (final),
-  // DIR/metrics.csv (one row per epoch).
+  // DIR/metrics.csv (one row per epoch), DIR/loss.png and DIR/accuracy.png.
   std::string out_dir;
   bool resume = false;         // continue from DIR/checkpoint.h5
   bool progress = true;

@@ -147,7 +147,7 @@ constexpr uint64_t kMaxPixels = uint64_t{1} << 26;
 
 [[noreturn]] void png_on_error(png_structp png, png_const_charp msg) {
   auto* err = static_cast<char*>(png_get_error_ptr(png));
-  std::snprintf(err, kErrLen, "%s", msg);
+  std::snprintf(err, kErrLen, "libpng: %s", msg);
   png_longjmp(png, 1);
 }
 
@@ -302,16 +302,19 @@ void write_png(const Image& img, const std::string& path) {
   nn::AtomicWrite out(path);  // removes the temp file unless committed
   std::FILE* f = std::fopen(out.temp().c_str(), "wb");
   if (f == nullptr)
-    throw std::runtime_error("cannot write '" + path + "': cannot create '" + out.temp() + "': " + std::strerror(errno));
+    throw std::runtime_error("cannot write '" + path + "': cannot create '" + out.temp() + "': " +
+                             std::strerror(errno));
+  // libpng takes non-const row pointers but only reads them when writing.
+  const auto* bytes = reinterpret_cast<const png_byte*>(img.pixels().data());
   std::vector<png_bytep> rows(img.height());
   for (int y = 0; y < img.height(); ++y)
-    rows[y] = const_cast<png_bytep>(reinterpret_cast<const png_byte*>(img.pixels().data() + static_cast<size_t>(y) * img.width()));
+    rows[y] = const_cast<png_bytep>(bytes + static_cast<size_t>(y) * img.width() * 3);
   char err[kErrLen] = "";
   const bool ok = png_write_rgb(f, img.width(), img.height(), rows.data(), err);
   bool io_ok = std::fflush(f) == 0 && std::ferror(f) == 0;
   int io_errno = errno;
   if (std::fclose(f) != 0 && io_ok) io_ok = false, io_errno = errno;
-  if (!ok) throw std::runtime_error("cannot write '" + path + "': libpng: " + err);
+  if (!ok) throw std::runtime_error("cannot write '" + path + "': " + err);
   if (!io_ok) throw std::runtime_error("cannot write '" + path + "': " + std::strerror(io_errno));
   out.commit();
 }
@@ -330,8 +333,11 @@ Image read_png(const std::string& path) {
   std::vector<png_bytep> rows;
   char err[kErrLen] = "";
   const bool ok = png_read_rgb(f, &width, &height, &data, &rows, err);
+  const bool truncated = std::feof(f) != 0;
   std::fclose(f);
-  if (!ok) throw std::runtime_error("cannot read '" + path + "': " + err);
+  if (!ok)
+    throw std::runtime_error("cannot read '" + path + "': " + (truncated ? "truncated" : "damaged") + " PNG file (" +
+                             err + ")");
   Image img(static_cast<int>(width), static_cast<int>(height));
   for (png_uint_32 y = 0; y < height; ++y)
     for (png_uint_32 x = 0; x < width; ++x) {

@@ -44,7 +44,8 @@ void draw_rect(Image& img, int x, int y, int w, int h, Rgb c, int thickness = 1)
 
 // Text in the built-in 5x7 font, top-left corner at (x, y). Each glyph cell is
 // 5*scale x 7*scale pixels and advances 6*scale; the descenders of g j p q y
-// hang 2*scale rows below the cell. Characters without a glyph are drawn as '?'. Covers A-Z, a-z, 0-9, space and . , - + : / % ( ) _ = [ ] < > # ' ? ! *
+// hang 2*scale rows below the cell. Covers A-Z, a-z, 0-9, space and
+// . , - + : / % ( ) _ = [ ] < > # ' ? ! *; other characters are drawn as '?'.
 void draw_text(Image& img, int x, int y, const std::string& text, Rgb c, int scale = 1);
 // Width in pixels of draw_text's output (no trailing gap); 0 for "".
 int text_width(const std::string& text, int scale = 1);

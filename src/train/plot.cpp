@@ -36,6 +36,8 @@ struct Frame {
   Range xr, yr;
 };
 
+using Polyline = std::vector<std::pair<double, double>>;  // (x, y) in pixels
+
 double px_x(const Frame& f, double ax) { return f.x0 + (ax - f.xr.lo) / (f.xr.hi - f.xr.lo) * (f.x1 - f.x0); }
 double px_y(const Frame& f, double ay) { return f.y1 - (ay - f.yr.lo) / (f.yr.hi - f.yr.lo) * (f.y1 - f.y0); }
 
@@ -187,15 +189,16 @@ void draw_text_up(Image& img, int x, int y, const std::string& text, Rgb c) {
 }
 
 // A series in pixel coordinates: its valid points, in order.
-std::vector<std::pair<double, double>> to_pixels(const Frame& f, const Series& s, bool log_x) {
-  std::vector<std::pair<double, double>> pts;
+Polyline to_pixels(const Frame& f, const Series& s, bool log_x) {
+  Polyline pts;
   for (size_t i = 0; i < s.x.size(); ++i)
-    if (valid_point(s.x[i], s.y[i], log_x)) pts.emplace_back(px_x(f, log_x ? std::log10(s.x[i]) : s.x[i]), px_y(f, s.y[i]));
+    if (valid_point(s.x[i], s.y[i], log_x))
+      pts.emplace_back(px_x(f, log_x ? std::log10(s.x[i]) : s.x[i]), px_y(f, s.y[i]));
   return pts;
 }
 
 // Consecutive valid points are joined, so NaN gaps are bridged.
-void draw_series(Image& img, const Frame& f, const std::vector<std::pair<double, double>>& pts, Rgb c) {
+void draw_series(Image& img, const Frame& f, const Polyline& pts, Rgb c) {
   for (size_t i = 1; i < pts.size(); ++i) {
     double xa = pts[i - 1].first, ya = pts[i - 1].second, xb = pts[i].first, yb = pts[i].second;
     if (clip_segment(f, xa, ya, xb, yb))
@@ -209,9 +212,8 @@ void draw_series(Image& img, const Frame& f, const std::vector<std::pair<double,
 }
 
 // Points along the drawn curves, every few pixels: what a legend would hide.
-std::vector<std::pair<double, double>> curve_samples(const Frame& f,
-                                                     const std::vector<std::vector<std::pair<double, double>>>& curves) {
-  std::vector<std::pair<double, double>> out;
+Polyline curve_samples(const Frame& f, const std::vector<Polyline>& curves) {
+  Polyline out;
   for (const auto& pts : curves) {
     for (size_t i = 0; i < pts.size(); ++i) {
       out.push_back(pts[i]);
@@ -227,8 +229,7 @@ std::vector<std::pair<double, double>> curve_samples(const Frame& f,
 
 // The legend box in the corner of the plot area that covers the fewest
 // curve samples (ties: top-right, top-left, bottom-right, bottom-left).
-void draw_legend(Image& img, const Frame& f, const std::vector<Series>& series,
-                 const std::vector<std::vector<std::pair<double, double>>>& curves) {
+void draw_legend(Image& img, const Frame& f, const std::vector<Series>& series, const std::vector<Polyline>& curves) {
   constexpr int kInner = 6, kRow = 12, kSwatch = 18, kInset = 8;
   int names = 0, name_w = 0;
   for (const Series& s : series)
@@ -316,7 +317,7 @@ Image line_plot(const std::vector<Series>& series, const PlotOptions& options) {
   }
 
   // Curves
-  std::vector<std::vector<std::pair<double, double>>> curves;
+  std::vector<Polyline> curves;
   for (const Series& s : series) {
     curves.push_back(to_pixels(f, s, log_x));
     draw_series(img, f, curves.back(), s.color);

@@ -91,7 +91,9 @@ TEST_F(PlotTest, DrawTextAMatchesGlyphCellExactly) {
   draw_text(g, 3, 4, "g", ink);
   for (int y = 0; y < 20; ++y)
     for (int x = 0; x < 20; ++x)
-      if (g.get(x, y) == ink) EXPECT_TRUE(x >= 3 && x < 8 && y >= 4 && y < 4 + text_height() + text_descent());
+      if (g.get(x, y) == ink) {
+        EXPECT_TRUE(x >= 3 && x < 8 && y >= 4 && y < 4 + text_height() + text_descent()) << "x = " << x << " y = " << y;
+      }
   EXPECT_EQ(count_color(g, ink, 3, 4 + text_height(), 8, 4 + text_height() + text_descent()), 4u) << "g's tail";
   EXPECT_EQ(text_width("A"), 5);
   EXPECT_EQ(text_width("AB", 2), 22);

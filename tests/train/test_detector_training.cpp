@@ -1,0 +1,89 @@
+// Detector training: it learns the simulated classes, and an interrupted run
+// resumed from its checkpoint ends with exactly the weights of an
+// uninterrupted one.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+
+#include "nn/weights_io.hpp"
+#include "train/classes.hpp"
+#include "train/detector_training.hpp"
+
+namespace fs = std::filesystem;
+using namespace roctomap;
+
+namespace {
+
+fs::path fresh_dir(const std::string& name) {
+  fs::path d = fs::temp_directory_path() / ("roctomap_test_" + name + "_" + std::to_string(::getpid()));
+  fs::remove_all(d);
+  fs::create_directories(d);
+  return d;
+}
+
+DetectorTrainConfig small_config(const fs::path& dir, int epochs) {
+  DetectorTrainConfig cfg;
+  cfg.epochs = epochs;
+  cfg.batch = 16;
+  cfg.out_dir = dir.string();
+  cfg.progress = false;
+  cfg.seed = 7;
+  return cfg;
+}
+
+std::vector<float> trained_weights(const fs::path& dir) {
+  nn::ParamStore store;
+  nn::PointNet model(store);
+  nn::load_weights((dir / "detector.h5").string(), store, model.architecture());
+  return store.flat_values().to_vector();
+}
+
+}  // namespace
+
+TEST(DetectorTraining, SimulatedClustersAreClassifiedWellAboveChance) {
+  SyntheticObjectConfig sim;
+  sim.max_points = 128;
+  const auto train = simulate_object_set(120, sim, 1);
+  const auto val = simulate_object_set(20, sim, 2);
+  nn::ParamStore store;
+  nn::PointNet model(store);
+  nn::Rng rng(3);
+  model.init(rng);
+  const fs::path dir = fresh_dir("learn");
+  const auto history = train_detector(model, train, val, small_config(dir, 6));
+  ASSERT_EQ(history.size(), 6u);
+  EXPECT_LT(history.back().train_loss, history.front().train_loss);
+  // Four balanced classes: chance is 0.25.
+  EXPECT_GT(history.back().val_accuracy, 0.6) << "validation accuracy after 6 epochs";
+  for (const char* f : {"detector.h5", "checkpoint.h5", "metrics.csv", "loss.png", "accuracy.png"})
+    EXPECT_TRUE(fs::exists(dir / f)) << f;
+  fs::remove_all(dir);
+}
+
+TEST(DetectorTraining, ResumeReachesTheWeightsOfAnUninterruptedRun) {
+  SyntheticObjectConfig sim;
+  sim.max_points = 64;
+  const auto train = simulate_object_set(12, sim, 1);
+  const auto val = simulate_object_set(4, sim, 2);
+  auto fresh_model_run = [&](const fs::path& dir, int epochs, bool resume) {
+    nn::ParamStore store;
+    nn::PointNet model(store);
+    nn::Rng rng(3);
+    model.init(rng);
+    DetectorTrainConfig cfg = small_config(dir, epochs);
+    cfg.resume = resume;
+    return train_detector(model, train, val, cfg);
+  };
+  const fs::path straight = fresh_dir("straight"), resumed = fresh_dir("resumed");
+  fresh_model_run(straight, 3, false);
+  fresh_model_run(resumed, 1, false);  // "interrupted" after one epoch
+  const auto history = fresh_model_run(resumed, 3, true);
+  ASSERT_EQ(history.size(), 3u);
+  const std::vector<float> a = trained_weights(straight), b = trained_weights(resumed);
+  ASSERT_EQ(a.size(), b.size());
+  size_t differing = 0;
+  for (size_t i = 0; i < a.size(); ++i) differing += a[i] != b[i];
+  EXPECT_EQ(differing, 0u) << "parameters differ after resume";
+  fs::remove_all(straight);
+  fs::remove_all(resumed);
+}
