@@ -11,7 +11,9 @@ foreach(src ${ROCTOMAP_TEST_SOURCES})
   target_include_directories(${name} PRIVATE ${HDF5_INCLUDE_DIRS} ${CMAKE_CURRENT_SOURCE_DIR})
   target_compile_definitions(${name} PRIVATE ROCTOMAP_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                              ROCTOMAP_BINARY_DIR="${PROJECT_BINARY_DIR}")
-  gtest_discover_tests(${name} WORKING_DIRECTORY ${PROJECT_SOURCE_DIR} DISCOVERY_TIMEOUT 60)
+  # Tests run two at a time on two cores: OpenMP threads must not spin-wait.
+  gtest_discover_tests(${name} WORKING_DIRECTORY ${PROJECT_SOURCE_DIR} DISCOVERY_TIMEOUT 60
+                       PROPERTIES ENVIRONMENT "OMP_WAIT_POLICY=PASSIVE")
 endforeach()
 
 # Python tests (PyTorch references); each script is one CTest test.
@@ -28,3 +30,9 @@ endforeach()
 # replays in PyTorch.
 add_executable(dump_reference reference/dump_reference.cpp)
 target_link_libraries(dump_reference PRIVATE roctomap_nn)
+
+# The command line, end to end.
+add_test(NAME cli_help COMMAND roctomap --help)
+add_test(NAME cli_train_detector_help COMMAND roctomap train detector --help)
+add_test(NAME cli_smoke_train_detector COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/smoke_train_detector.sh $<TARGET_FILE:roctomap>)
+set_tests_properties(cli_smoke_train_detector PROPERTIES ENVIRONMENT "OMP_WAIT_POLICY=PASSIVE")
