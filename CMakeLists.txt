@@ -25,6 +25,11 @@ find_package(PNG REQUIRED)
 
 add_library(roctomap_options INTERFACE)
 target_compile_options(roctomap_options INTERFACE -Wall -Wextra -Wno-unknown-pragmas)
+# g++ 12 reports false -Wmaybe-uninitialized inside its own AVX-512 intrinsics
+# whenever Eigen's vectorised code is inlined with -march=native.
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+  target_compile_options(roctomap_options INTERFACE -Wno-maybe-uninitialized)
+endif()
 if(ROCTOMAP_WERROR)
   target_compile_options(roctomap_options INTERFACE -Werror)
 endif()

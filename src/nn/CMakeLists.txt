@@ -6,5 +6,3 @@ target_include_directories(roctomap_nn PUBLIC ${PROJECT_SOURCE_DIR}/src)
 target_link_libraries(roctomap_nn PUBLIC Eigen3::Eigen OpenMP::OpenMP_CXX roctomap_options
                       PRIVATE hdf5::hdf5 ${HDF5_C_LIBRARIES})
 target_include_directories(roctomap_nn PRIVATE ${HDF5_INCLUDE_DIRS})
-# Eigen's AVX-512 transposes trip a known false positive of g++ 12.
-set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/gemm.cpp PROPERTIES COMPILE_OPTIONS -Wno-maybe-uninitialized)

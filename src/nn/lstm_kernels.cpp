@@ -1,37 +1,31 @@
 #include "nn/lstm_kernels.hpp"
 
+#include <Eigen/Core>
 #include <cmath>
 
 #include "nn/parallel.hpp"
 
 namespace roctomap::nn {
-namespace {
-inline float sigm(float x) { return 1.0f / (1.0f + std::exp(-x)); }
-}  // namespace
-
 void lstm_cell_forward(float* h, float* c, float* tanh_c, float* gates, const float* c_prev,
                        int64_t B, int64_t H) {
 #pragma omp parallel for schedule(static) if (B * H > kParallelElems && !omp_in_parallel())
   for (int64_t b = 0; b < B; ++b) {
-    float* gi = gates + b * 4 * H;
-    float* gf = gi + H;
-    float* gg = gf + H;
-    float* go = gg + H;
-    const float* cp = c_prev + b * H;
-    float* cb = c + b * H;
-    float* hb = h + b * H;
-#pragma omp simd
-    for (int64_t k = 0; k < H; ++k) {
-      const float i = sigm(gi[k]), f = sigm(gf[k]), g = std::tanh(gg[k]), o = sigm(go[k]);
-      gi[k] = i;
-      gf[k] = f;
-      gg[k] = g;
-      go[k] = o;
-      const float cn = f * cp[k] + i * g;
-      const float tc = std::tanh(cn);
-      cb[k] = cn;
-      hb[k] = o * tc;
-      if (tanh_c) tanh_c[b * H + k] = tc;
+    using A = Eigen::Map<Eigen::ArrayXf>;
+    A i(gates + b * 4 * H, H), f(i.data() + H, H), g(i.data() + 2 * H, H), o(i.data() + 3 * H, H);
+    A cb(c + b * H, H), hb(h + b * H, H);
+    const Eigen::Map<const Eigen::ArrayXf> cp(c_prev + b * H, H);
+    // Eigen's vectorised logistic and tanh (libm's are scalar).
+    i = i.logistic();
+    f = f.logistic();
+    g = g.tanh();
+    o = o.logistic();
+    cb = f * cp + i * g;  // c_prev may alias c: elementwise, read before written
+    if (tanh_c) {
+      A tc(tanh_c + b * H, H);
+      tc = cb.tanh();
+      hb = o * tc;
+    } else {
+      hb = o * cb.tanh();
     }
   }
 }

@@ -80,6 +80,21 @@ Var unary(const Var& x, Fwd fwd, DyFromY dy) {
   });
 }
 
+// As unary, with the forward given as an Eigen array expression.
+template <class FwdArray, class DyFromY>
+Var unary_vec(const Var& x, FwdArray fwd, DyFromY dy) {
+  Tensor y = Tensor::empty(x.shape());
+  y.vec().array() = fwd(x.value.vec().array());
+  if (!any_recorded({&x})) return Var(y);
+  const int xid = x.id;
+  const Tensor yv = y;
+  return x.tape->record(y, [=](Tape& t, const Tensor& g) {
+    Tensor dx = Tensor::empty(g.shape());
+    map2(dx.data(), g.data(), yv.data(), g.numel(), [dy](float gi, float yi) { return gi * dy(yi); });
+    t.accumulate(xid, std::move(dx));
+  });
+}
+
 }  // namespace
 
 Var add(const Var& a, const Var& b) { return add_signed("add", a, b, 1.0f); }
@@ -130,13 +145,13 @@ Var relu(const Var& x) {
                [](float y) { return y > 0.0f ? 1.0f : 0.0f; });
 }
 
+// sigmoid and tanh use Eigen's vectorised functions (libm's are scalar).
 Var sigmoid(const Var& x) {
-  return unary(x, [](float v) { return 1.0f / (1.0f + std::exp(-v)); },
-               [](float y) { return y * (1.0f - y); });
+  return unary_vec(x, [](auto in) { return in.logistic(); }, [](float y) { return y * (1.0f - y); });
 }
 
 Var tanh(const Var& x) {
-  return unary(x, [](float v) { return std::tanh(v); }, [](float y) { return 1.0f - y * y; });
+  return unary_vec(x, [](auto in) { return in.tanh(); }, [](float y) { return 1.0f - y * y; });
 }
 
 Var dropout(const Var& x, float p, bool training, Rng& rng) {

@@ -18,18 +18,11 @@ int64_t row_block(int64_t out_features) {
 // blocks (each block's product single-threaded), small N with a parallel product.
 void linear_forward(float* y, const float* x, const float* W, const float* b, int64_t N,
                     int64_t In, int64_t Out, Activation act) {
+  // The bias and the activation are applied by the product's epilogue, on
+  // each tile while it is still in registers.
   auto block = [&](int64_t r0, int64_t r1) {
-    float* yb = y + r0 * Out;
-    const int64_t n = r1 - r0;
-    if (b) {
-      for (int64_t r = 0; r < n; ++r) std::copy(b, b + Out, yb + r * Out);
-    }
-    gemm(false, true, n, Out, In, 1.0f, x + r0 * In, In, W, In, b ? 1.0f : 0.0f, yb, Out);
-    if (act == Activation::Relu) {
-      const int64_t m = n * Out;
-#pragma omp simd
-      for (int64_t i = 0; i < m; ++i) yb[i] = std::max(yb[i], 0.0f);
-    }
+    gemm_bias_act(false, true, r1 - r0, Out, In, x + r0 * In, In, W, In, 0.0f, y + r0 * Out, Out, b,
+                  act == Activation::Relu);
   };
   const int64_t rb = row_block(Out);
   if (N >= 2 * rb)

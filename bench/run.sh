@@ -1,0 +1,173 @@
+#!/usr/bin/env bash
+# Runs the engine benchmarks (bench_engine) and the same work in PyTorch
+# (bench/torch_bench.py) on 1 and 2 threads, and prints a Markdown table (or,
+# with --json, one JSON object per row). Builds nothing: build bench_engine
+# first. See bench/README.md.
+#
+#   bench/run.sh [--build-dir DIR] [--json] [--threads "1 2"] [--rows "ROW ..."]
+set -euo pipefail
+
+here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
+build_dir=build
+json=0
+threads="1 2"
+all_rows="pointnet_train_step pointnet_infer_scan lstm_train_step lstm_infer_cells"
+rows="$all_rows"
+python=/usr/bin/python3  # Debian's python3-torch is installed for the system interpreter
+
+usage() {
+  sed -n '2,7p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'
+  exit "${1:-0}"
+}
+
+while [[ $# -gt 0 ]]; do
+  case "$1" in
+    --build-dir) [[ $# -ge 2 ]] || { echo "run.sh: --build-dir needs a directory" >&2; exit 2; }
+                 build_dir="$2"; shift 2 ;;
+    --build-dir=*) build_dir="${1#*=}"; shift ;;
+    --json) json=1; shift ;;
+    --threads) threads="$2"; shift 2 ;;
+    --rows) rows="$2"; shift 2 ;;
+    -h|--help) usage 0 ;;
+    *) echo "run.sh: unknown argument '$1'" >&2; usage 2 ;;
+  esac
+done
+
+bench="$build_dir/bench/bench_engine"
+if [[ ! -x "$bench" ]]; then
+  echo "run.sh: $bench not found. Build it first:" >&2
+  echo "  cmake -S . -B $build_dir -DCMAKE_BUILD_TYPE=Release && cmake --build $build_dir --target bench_engine" >&2
+  exit 1
+fi
+if ! "$python" -c 'import torch' 2>/dev/null; then
+  echo "run.sh: $python cannot import torch (install python3-torch)" >&2
+  exit 1
+fi
+
+# The PyTorch process's environment (that command only; ours keeps the
+# environment as it is). Why each setting: bench/README.md.
+openblas_dir=/usr/lib/x86_64-linux-gnu/openblas-openmp
+jemalloc=/usr/lib/x86_64-linux-gnu/libjemalloc.so.2
+malloc_conf="oversize_threshold:0,dirty_decay_ms:-1,muzzy_decay_ms:-1"
+for f in "$openblas_dir/libblas.so.3" "$jemalloc"; do
+  [[ -e "$f" ]] || { echo "run.sh: $f missing (apt-get install libopenblas0-openmp libjemalloc2)" >&2; exit 1; }
+done
+
+run_reference() {  # THREADS ROW
+  env -u OPENBLAS_L2_SIZE \
+    OPENBLAS_CORETYPE=SkylakeX \
+    OMP_NUM_THREADS="$1" OPENBLAS_NUM_THREADS="$1" \
+    LD_LIBRARY_PATH="$openblas_dir${LD_LIBRARY_PATH:+:$LD_LIBRARY_PATH}" \
+    LD_PRELOAD="$jemalloc${LD_PRELOAD:+:$LD_PRELOAD}" \
+    MALLOC_CONF="$malloc_conf" \
+    "$python" "$here/torch_bench.py" --row "$2" --threads "$1"
+}
+
+run_ours() {  # THREADS ROW
+  OMP_NUM_THREADS="$1" "$bench" --row "$2" --threads "$1"
+}
+
+results="$(mktemp -d)"
+trap 'rm -rf "$results"' EXIT
+
+for t in $threads; do
+  for row in sgemm_1024 $rows; do
+    echo "run.sh: $row, $t thread(s) ..." >&2
+    run_ours "$t" "$row" >>"$results/ours.jsonl"
+    run_reference "$t" "$row" >>"$results/reference.jsonl"
+  done
+done
+
+"$python" - "$results/ours.jsonl" "$results/reference.jsonl" "$json" <<'EOF'
+import json
+import sys
+
+ours = [json.loads(l) for l in open(sys.argv[1]) if l.strip()]
+ref = [json.loads(l) for l in open(sys.argv[2]) if l.strip()]
+as_json = sys.argv[3] == "1"
+key = lambda r: (r["bench"], r["threads"])
+O = {key(r): r for r in ours}
+R = {key(r): r for r in ref}
+threads = sorted({r["threads"] for r in ours})
+order = [b for b in dict.fromkeys(r["bench"] for r in ours) if b != "sgemm_1024"]
+GEMM_HEAVY = ("pointnet_train_step", "pointnet_infer_scan")
+MIN_REF_SGEMM_1T = 150.0  # GFLOP/s: below this the reference is misconfigured
+
+def sgemm(side, t):
+    r = side.get(("sgemm_1024", t))
+    return r["gflops"] if r else None
+
+ref_1t = sgemm(R, 1)
+if ref_1t is not None and ref_1t < MIN_REF_SGEMM_1T:
+    print(f"run.sh: WARNING: PyTorch's 1-thread sgemm reached {ref_1t:.0f} GFLOP/s (< {MIN_REF_SGEMM_1T:.0f}): "
+          "the reference BLAS is misconfigured or the machine is busy", file=sys.stderr)
+
+def config(t):
+    r = R[("sgemm_1024", t)]
+    return (f"PyTorch {r['torch']}, BLAS {r['blas']} (OpenBLAS core {r.get('blas_core', '?')}, "
+            f"BLAS threads {r.get('blas_threads', '?')}, {r.get('blas_config', '')}), "
+            f"torch threads {r['torch_threads']} (OMP_NUM_THREADS={r['omp_num_threads_env']}), "
+            f"allocator {r['allocator']} (MALLOC_CONF={r['malloc_conf']})")
+
+rows = []
+for t in threads:
+    for b in ["sgemm_1024"] + order:
+        o, r = O[(b, t)], R[(b, t)]
+        row = {"bench": b, "threads": t, "ours_ms": o["ms"], "reference_ms": r["ms"],
+               "speedup": round(r["ms"] / o["ms"], 3),
+               "ours_peak_rss_mib": o["peak_rss_mib"], "reference_peak_rss_mib": r["peak_rss_mib"]}
+        if b == "sgemm_1024" or b in GEMM_HEAVY:
+            row["gflop_per_run"] = round(o["flops"] / 1e9, 3)
+            row["ours_gflops"] = o["gflops"]
+            row["reference_gflops"] = r["gflops"]
+        if b in GEMM_HEAVY:
+            # The peak: the sgemm measured in the row's own process, right
+            # after the row (the sgemm_1024 row's figure if absent).
+            row["ours_sgemm_gflops"] = o.get("sgemm_gflops", sgemm(O, t))
+            row["reference_sgemm_gflops"] = r.get("sgemm_gflops", sgemm(R, t))
+            row["ours_fraction_of_sgemm"] = round(o["gflops"] / row["ours_sgemm_gflops"], 3)
+            row["reference_fraction_of_sgemm"] = round(r["gflops"] / row["reference_sgemm_gflops"], 3)
+        row["reference_blas"] = r["blas"]
+        row["reference_blas_core"] = r.get("blas_core", "")
+        row["reference_allocator"] = r["allocator"]
+        rows.append(row)
+
+if as_json:
+    for row in rows:
+        print(json.dumps(row))
+    sys.exit(0)
+
+print("| work | threads | ours ms | PyTorch ms | speedup (PyTorch/ours) | ours peak RSS MiB | PyTorch peak RSS MiB |")
+print("|---|---:|---:|---:|---:|---:|---:|")
+for row in rows:
+    if row["bench"] == "sgemm_1024":
+        continue
+    print(f"| {row['bench']} | {row['threads']} | {row['ours_ms']:.1f} | {row['reference_ms']:.1f} | "
+          f"{row['speedup']:.2f}x | {row['ours_peak_rss_mib']:.0f} | {row['reference_peak_rss_mib']:.0f} |")
+
+print()
+print("sgemm 1024^3 (own process per side and thread count):")
+print()
+print("| threads | ours nn::gemm GFLOP/s | PyTorch torch.mm GFLOP/s |")
+print("|---:|---:|---:|")
+for t in threads:
+    print(f"| {t} | {sgemm(O, t):.1f} | {sgemm(R, t):.1f} |")
+
+heavy = [row for row in rows if row["bench"] in GEMM_HEAVY]
+if heavy:
+    print()
+    print("Linear-layer GFLOP/s of the GEMM-heavy rows, and as a fraction of the same side's sgemm peak "
+          "(a 1024^3 sgemm measured in the row's process right after the row):")
+    print()
+    print("| work | threads | GFLOP per run | ours GFLOP/s | ours / our peak | PyTorch GFLOP/s | PyTorch / its peak |")
+    print("|---|---:|---:|---:|---:|---:|---:|")
+for row in heavy:
+    print(f"| {row['bench']} | {row['threads']} | {row['gflop_per_run']:.2f} | {row['ours_gflops']:.1f} | "
+          f"{100 * row['ours_fraction_of_sgemm']:.0f}% of {row['ours_sgemm_gflops']:.0f} | "
+          f"{row['reference_gflops']:.1f} | "
+          f"{100 * row['reference_fraction_of_sgemm']:.0f}% of {row['reference_sgemm_gflops']:.0f} |")
+
+print()
+for t in threads:
+    print(f"Reference ({t} thread{'s' if t > 1 else ''}): {config(t)}")
+EOF
