@@ -18,13 +18,16 @@ namespace {
 
 constexpr int64_t MR = 12, NR = 32;                 // register tile
 constexpr int64_t KC = 256, MC = 384, NC = 4096;    // cache blocks (L1 / L2 / L3)
+// Row stride of a row-major A panel: KC plus one cache line, so the 12 rows of
+// a panel fall into different L1 sets.
+constexpr int64_t KCP = KC + 16;
 
 // Per-thread packing buffers, kept for the life of the thread.
 struct PackBuffers {
   float* a = nullptr;
   float* b = nullptr;
   PackBuffers()
-      : a(static_cast<float*>(std::aligned_alloc(64, MC * KC * sizeof(float)))),
+      : a(static_cast<float*>(std::aligned_alloc(64, MC * KCP * sizeof(float)))),
         b(static_cast<float*>(std::aligned_alloc(64, KC * NC * sizeof(float)))) {
     if (a == nullptr || b == nullptr) throw std::bad_alloc();
   }
@@ -36,13 +39,16 @@ struct PackBuffers {
   PackBuffers& operator=(const PackBuffers&) = delete;
 };
 
-// op(A)[i0 : i0+mc, p0 : p0+kc] as MR-row panels, k-major, zero padded.
+// op(A)[i0 : i0+mc, p0 : p0+kc] as MR-row panels, zero padded. A stored
+// row-major (not trans) is copied row by row into row-major panels
+// (Ap[i * KCP + k]): plain memcpy, no transposition. A stored transposed is
+// already k-major in memory and goes into k-major panels (Ap[k * MR + i]).
 void pack_a(float* dst, const float* A, int64_t lda, bool trans, int64_t i0, int64_t mc, int64_t p0,
             int64_t kc) {
   for (int64_t ir = 0; ir < mc; ir += MR) {
     const int64_t m = std::min(MR, mc - ir);
-    float* panel = dst + ir * kc;
     if (trans) {
+      float* panel = dst + ir * kc;
       for (int64_t k = 0; k < kc; ++k) {
         const float* src = A + (p0 + k) * lda + i0 + ir;
         float* d = panel + k * MR;
@@ -50,13 +56,12 @@ void pack_a(float* dst, const float* A, int64_t lda, bool trans, int64_t i0, int
         for (int64_t i = m; i < MR; ++i) d[i] = 0.0f;
       }
     } else {
+      float* panel = dst + ir * KCP;
       for (int64_t i = 0; i < MR; ++i) {
-        if (i < m) {
-          const float* src = A + (i0 + ir + i) * lda + p0;
-          for (int64_t k = 0; k < kc; ++k) panel[k * MR + i] = src[k];
-        } else {
-          for (int64_t k = 0; k < kc; ++k) panel[k * MR + i] = 0.0f;
-        }
+        if (i < m)
+          std::memcpy(panel + i * KCP, A + (i0 + ir + i) * lda + p0, kc * sizeof(float));
+        else
+          std::memset(panel + i * KCP, 0, kc * sizeof(float));
       }
     }
   }
@@ -101,6 +106,8 @@ inline __m512 epilogue(__m512 x, const float* bias, bool relu) {
 
 // C tile (m x n valid of MR x NR) = alpha * Ap Bp (+ C when accumulate), then
 // the epilogue when last (the final k block).
+// kRowPanel: A panel element (i, k) at Ap[i * KCP + k], else at Ap[k * MR + i].
+template <bool kRowPanel>
 void micro_kernel(int64_t kc, const float* __restrict Ap, const float* __restrict Bp, float* C,
                   int64_t ldc, int64_t m, int64_t n, float alpha, bool accumulate, bool last,
                   const float* bias, bool relu) {
@@ -108,10 +115,10 @@ void micro_kernel(int64_t kc, const float* __restrict Ap, const float* __restric
   for (int i = 0; i < MR; ++i) c[i][0] = c[i][1] = _mm512_setzero_ps();
   for (int64_t k = 0; k < kc; ++k) {
     const __m512 b0 = _mm512_load_ps(Bp + k * NR), b1 = _mm512_load_ps(Bp + k * NR + 16);
-    const float* a = Ap + k * MR;
+    const float* a = kRowPanel ? Ap + k : Ap + k * MR;
 #pragma GCC unroll 12
     for (int i = 0; i < MR; ++i) {
-      const __m512 ai = _mm512_set1_ps(a[i]);
+      const __m512 ai = _mm512_set1_ps(kRowPanel ? a[i * KCP] : a[i]);
       c[i][0] = _mm512_fmadd_ps(ai, b0, c[i][0]);
       c[i][1] = _mm512_fmadd_ps(ai, b1, c[i][1]);
     }
@@ -173,10 +180,17 @@ void gemm_kernel(bool trans_a, bool trans_b, int64_t M, int64_t N, int64_t K, fl
         const int64_t mc = std::min(MC, M - ic);
         pack_a(buf.a, A, lda, trans_a, ic, mc, pc, kc);
         for (int64_t jr = 0; jr < nc; jr += NR)
-          for (int64_t ir = 0; ir < mc; ir += MR)
-            micro_kernel(kc, buf.a + ir * kc, buf.b + jr * kc, C + (ic + ir) * ldc + jc + jr, ldc,
-                         std::min(MR, mc - ir), std::min(NR, nc - jr), alpha, accumulate, last,
-                         bias ? bias + jc + jr : nullptr, relu);
+          for (int64_t ir = 0; ir < mc; ir += MR) {
+            float* c = C + (ic + ir) * ldc + jc + jr;
+            const int64_t m = std::min(MR, mc - ir), n = std::min(NR, nc - jr);
+            const float* bj = bias ? bias + jc + jr : nullptr;
+            if (trans_a)
+              micro_kernel<false>(kc, buf.a + ir * kc, buf.b + jr * kc, c, ldc, m, n, alpha,
+                                  accumulate, last, bj, relu);
+            else
+              micro_kernel<true>(kc, buf.a + ir * KCP, buf.b + jr * kc, c, ldc, m, n, alpha,
+                                 accumulate, last, bj, relu);
+          }
       }
     }
   }

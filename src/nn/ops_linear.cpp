@@ -1,5 +1,6 @@
 // linear and matmul: forward and backward side by side.
 #include <algorithm>
+#include <vector>
 
 #include "nn/gemm.hpp"
 #include "nn/ops.hpp"
@@ -8,31 +9,47 @@
 namespace roctomap::nn {
 namespace {
 
-// Rows per block: a block's output (block x Out floats) stays in L2 while the
-// bias and activation are applied.
-int64_t row_block(int64_t out_features) {
-  return std::clamp<int64_t>((256 * 1024) / std::max<int64_t>(out_features, 1), 32, 1024);
-}
-
-// y[N, Out] = act(x[N, In] W^T + b) in row blocks; large N in parallel over
-// blocks (each block's product single-threaded), small N with a parallel product.
-void linear_forward(float* y, const float* x, const float* W, const float* b, int64_t N,
-                    int64_t In, int64_t Out, Activation act) {
-  // The bias and the activation are applied by the product's epilogue, on
-  // each tile while it is still in registers.
-  auto block = [&](int64_t r0, int64_t r1) {
-    gemm_bias_act(false, true, r1 - r0, Out, In, x + r0 * In, In, W, In, 0.0f, y + r0 * Out, Out, b,
-                  act == Activation::Relu);
+// dz = g * relu'(y) (when relu), and db += column sums of dz, in one pass over
+// the rows. Column sums run in a fixed row order for any thread count: each
+// thread sums a fixed block of rows, and the blocks are added in order.
+void relu_mask_and_bias_grad(float* dz, const float* g, const float* y, int64_t N, int64_t Out,
+                             bool relu, float* db) {
+  constexpr int64_t kRows = 1024;
+  const int64_t nblocks = (N + kRows - 1) / kRows;
+  std::vector<float> partial(db ? nblocks * Out : 0, 0.0f);
+  auto block = [&](int64_t b) {
+    const int64_t r0 = b * kRows, r1 = std::min(N, r0 + kRows);
+    float* acc = db ? partial.data() + b * Out : nullptr;
+    for (int64_t r = r0; r < r1; ++r) {
+      const float* gr = g + r * Out;
+      float* dr = dz + r * Out;
+      if (relu) {
+        const float* yr = y + r * Out;
+#pragma omp simd
+        for (int64_t c = 0; c < Out; ++c) dr[c] = yr[c] > 0.0f ? gr[c] : 0.0f;
+      }
+      if (acc) {
+        const float* src = relu ? dr : gr;
+#pragma omp simd
+        for (int64_t c = 0; c < Out; ++c) acc[c] += src[c];
+      }
+    }
   };
-  const int64_t rb = row_block(Out);
-  if (N >= 2 * rb)
-    for_row_blocks(N, rb, block);
-  else
-    block(0, N);
+  if (nblocks > 1 && num_threads() > 1) {
+#pragma omp parallel for schedule(static)
+    for (int64_t b = 0; b < nblocks; ++b) block(b);
+  } else {
+    for (int64_t b = 0; b < nblocks; ++b) block(b);
+  }
+  if (db)
+    for (int64_t b = 0; b < nblocks; ++b)
+      for (int64_t c = 0; c < Out; ++c) db[c] += partial[b * Out + c];
 }
 
 }  // namespace
 
+// y[N, Out] = act(x[N, In] W^T + b): one product whose epilogue adds the bias
+// and applies the activation on each tile while it is in registers.
 Var linear(const Var& x, const Var& W, const Var& b, Activation act) {
   const int64_t In = x.value.cols(), N = x.value.rows();
   if (W.value.ndim() != 2 || W.value.dim(1) != In)
@@ -44,39 +61,29 @@ Var linear(const Var& x, const Var& W, const Var& b, Activation act) {
   std::vector<int64_t> dims = x.value.shape().vec();
   dims.back() = Out;
   Tensor y = Tensor::empty(Shape(dims));
-  linear_forward(y.data(), x.value.data(), W.value.data(), has_bias ? b.value.data() : nullptr, N,
-                 In, Out, act);
+  const bool relu = act == Activation::Relu;
+  gemm_bias_act(false, true, N, Out, In, x.value.data(), In, W.value.data(), In, 0.0f, y.data(), Out,
+                has_bias ? b.value.data() : nullptr, relu);
   if (!any_recorded({&x, &W, &b})) return Var(y);
 
   Tape* tape = tape_of({&x, &W, &b});
   const Tensor xv = x.value, Wv = W.value;
-  const Tensor yv = act == Activation::Relu ? y : Tensor();  // relu mask source
+  const Tensor yv = relu ? y : Tensor();  // relu mask source
   const int xid = x.id, Wid = W.id, bid = b.id;
   return tape->record(y, [=](Tape& t, const Tensor& g) {
-    // dz = g * relu'(y)
+    // dz = g * relu'(y); db += sum over rows of dz
     Tensor dz = g;
-    if (act == Activation::Relu) {
-      dz = Tensor::empty(g.shape());
-      const float* gp = g.data();
-      const float* yp = yv.data();
-      float* dp = dz.data();
-      const int64_t m = g.numel();
-#pragma omp parallel for simd if (m > kParallelElems) schedule(static)
-      for (int64_t i = 0; i < m; ++i) dp[i] = yp[i] > 0.0f ? gp[i] : 0.0f;
-    }
+    if (relu) dz = Tensor::empty(g.shape());
+    if (relu || bid >= 0)
+      relu_mask_and_bias_grad(dz.data(), g.data(), relu ? yv.data() : nullptr, N, Out, relu,
+                              bid >= 0 ? t.grad(bid).data() : nullptr);
     if (xid >= 0) {  // dx[N, In] = dz[N, Out] W[Out, In]
       Tensor dx = Tensor::empty(xv.shape());
-      const int64_t rb = row_block(In);
-      auto block = [&](int64_t r0, int64_t r1) {
-        gemm(false, false, r1 - r0, In, Out, 1.0f, dz.data() + r0 * Out, Out, Wv.data(), In, 0.0f,
-             dx.data() + r0 * In, In);
-      };
-      if (N >= 2 * rb) for_row_blocks(N, rb, block); else block(0, N);
+      gemm(false, false, N, In, Out, 1.0f, dz.data(), Out, Wv.data(), In, 0.0f, dx.data(), In);
       t.accumulate(xid, std::move(dx));
     }
     if (Wid >= 0)  // dW[Out, In] += dz^T x
       gemm(true, false, Out, In, N, 1.0f, dz.data(), Out, xv.data(), In, 1.0f, t.grad(Wid).data(), In);
-    if (bid >= 0) t.grad(bid).vec() += dz.mat().colwise().sum().transpose();
   });
 }
 

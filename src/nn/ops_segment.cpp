@@ -73,15 +73,29 @@ Var segment_max(const Var& x, std::span<const int32_t> segment, int64_t num_segm
     }
   if (!rec) return Var(y);
   const int xid = x.id;
+  const Shape x_shape = x.shape();
+  std::vector<int32_t> seg(segment.begin(), segment.end());
   return x.tape->record(y, [=, argmax = std::move(argmax)](Tape& t, const Tensor& g) {
-    // The gradient goes to the arg-max row of each (segment, column).
-    float* d = t.grad(xid).data();
+    // The gradient goes to the arg-max row of each (segment, column): one
+    // dense pass writes every row (no zero-fill and scatter).
+    Tensor dx = Tensor::empty(x_shape);
     const float* gp = g.data();
-    for (int64_t s = 0; s < S; ++s)
-      for (int64_t c = 0; c < C; ++c) {
-        const int32_t r = argmax[s * C + c];
-        if (r >= 0) d[r * C + c] += gp[s * C + c];
+    float* d = dx.data();
+#pragma omp parallel for schedule(static) if (N * C > kParallelElems)
+    for (int64_t r = 0; r < N; ++r) {
+      float* dr = d + r * C;
+      const int32_t s = seg[r];
+      if (s < 0) {
+        std::fill(dr, dr + C, 0.0f);
+        continue;
       }
+      const int32_t* as = argmax.data() + s * C;
+      const float* gs = gp + s * C;
+      const int32_t row = static_cast<int32_t>(r);
+#pragma omp simd
+      for (int64_t c = 0; c < C; ++c) dr[c] = as[c] == row ? gs[c] : 0.0f;
+    }
+    t.accumulate(xid, std::move(dx));
   });
 }
 
