@@ -22,6 +22,8 @@ find_package(CLI11 REQUIRED)
 find_package(spdlog REQUIRED)
 find_package(nlohmann_json REQUIRED)
 find_package(PNG REQUIRED)
+find_package(yaml-cpp REQUIRED)
+find_package(PCL 1.12 REQUIRED COMPONENTS common io)
 
 add_library(roctomap_options INTERFACE)
 target_compile_options(roctomap_options INTERFACE -Wall -Wextra -Wno-unknown-pragmas)
@@ -42,6 +44,7 @@ if(ROCTOMAP_SANITIZE)
 endif()
 
 add_subdirectory(src/nn)
+add_subdirectory(src/data)
 add_subdirectory(src/train)
 add_subdirectory(src/infer)
 

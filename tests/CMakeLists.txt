@@ -6,10 +6,11 @@ file(GLOB ROCTOMAP_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*/
 foreach(src ${ROCTOMAP_TEST_SOURCES})
   get_filename_component(name ${src} NAME_WE)
   add_executable(${name} ${src})
-  target_link_libraries(${name} PRIVATE roctomap_nn roctomap_train GTest::gtest GTest::gtest_main
+  target_link_libraries(${name} PRIVATE roctomap_nn roctomap_train roctomap_data GTest::gtest GTest::gtest_main
                         hdf5::hdf5 ${HDF5_C_LIBRARIES})
   target_include_directories(${name} PRIVATE ${HDF5_INCLUDE_DIRS} ${CMAKE_CURRENT_SOURCE_DIR})
   target_compile_definitions(${name} PRIVATE ROCTOMAP_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+                             ROCTOMAP_SHARED_DATA_DIR="${PROJECT_SOURCE_DIR}/../shared/data"
                              ROCTOMAP_BINARY_DIR="${PROJECT_BINARY_DIR}")
   # Tests run two at a time on two cores: OpenMP threads must not spin-wait.
   gtest_discover_tests(${name} WORKING_DIRECTORY ${PROJECT_SOURCE_DIR} DISCOVERY_TIMEOUT 60
