@@ -40,6 +40,12 @@ if(ROCTOMAP_NATIVE)
 endif()
 if(ROCTOMAP_SANITIZE)
   target_compile_options(roctomap_options INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  # With the sanitizers, g++ 12 also reports the self-initialised vectors of
+  # its own AVX-512 intrinsics (_mm512_undefined_ps) as -Wuninitialized; the
+  # Release build keeps that warning on (and fatal in CI).
+  if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+    target_compile_options(roctomap_options INTERFACE -Wno-uninitialized)
+  endif()
   target_link_options(roctomap_options INTERFACE -fsanitize=address,undefined)
 endif()
 
