@@ -52,6 +52,10 @@ void pack_a(float* dst, const float* A, int64_t lda, bool trans, int64_t i0, int
       for (int64_t k = 0; k < kc; ++k) {
         const float* src = A + (p0 + k) * lda + i0 + ir;
         float* d = panel + k * MR;
+        if (m == MR) {
+          std::memcpy(d, src, MR * sizeof(float));
+          continue;
+        }
         for (int64_t i = 0; i < m; ++i) d[i] = src[i];
         for (int64_t i = m; i < MR; ++i) d[i] = 0.0f;
       }
