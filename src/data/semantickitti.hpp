@@ -1,0 +1,83 @@
+#pragma once
+// SemanticKITTI's sequence layout (also what the lidar simulator writes):
+//
+//   ROOT/sequences/SS/velodyne/NNNNNN.bin   scans (see velodyne_bin.hpp)
+//   ROOT/sequences/SS/labels/NNNNNN.label   uint32 per point: lower 16 bits the
+//                                           semantic id, upper 16 the instance id
+//   ROOT/sequences/SS/poses.txt             one 3x4 row-major matrix P per scan
+//   ROOT/sequences/SS/times.txt             seconds, one per scan
+//   ROOT/sequences/SS/calib.txt             "Tr: 12 numbers" (lidar -> camera)
+//
+// poses.txt holds camera poses in the frame of the first camera, as in KITTI
+// odometry; the lidar's world pose is Tr^-1 * P * Tr. Without calib.txt, Tr is
+// the identity (poses.txt then holds lidar poses directly).
+//
+// Long-term data: one sequence per day of recording, and all sequences of one
+// ROOT share one world frame, so a map built from day 1 is queried with the
+// poses of day 2 unchanged. Aligning the days is the job of whoever writes
+// the poses.
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "data/class_map.hpp"
+#include "data/types.hpp"
+
+namespace roctomap::data {
+
+class SemanticKittiSequence {
+ public:
+  // Opens ROOT/sequences/SEQ and validates everything but the scan and label
+  // contents: the folder and velodyne/ exist; poses.txt and times.txt have
+  // one valid entry per scan (12 finite numbers with an orthonormal rotation;
+  // one finite, non-decreasing time); when labels/ exists, every scan has a
+  // label file. Each problem is a DataError naming the file.
+  static SemanticKittiSequence open(const std::string& root, const std::string& seq, const ClassMap& class_map);
+
+  size_t size() const { return scan_paths_.size(); }
+  // Scan i: points, time, frame index (from its file name) and, when the
+  // sequence has labels, classes through the class map and instance ids.
+  // DataError when its label count differs from its point count.
+  Scan scan(size_t i) const;
+  const Pose& pose(size_t i) const { return poses_.at(i); }
+  double time(size_t i) const { return times_.at(i); }
+  bool has_labels() const { return has_labels_; }
+  const Pose& lidar_to_camera() const { return tr_; }  // Tr of calib.txt
+  const std::string& dir() const { return dir_; }
+
+ private:
+  std::string dir_;
+  std::vector<std::string> scan_paths_;
+  std::vector<std::string> label_paths_;  // empty without labels
+  std::vector<int64_t> frames_;
+  std::vector<Pose> poses_;  // lidar -> world
+  std::vector<double> times_;
+  Pose tr_ = Pose::Identity();
+  bool has_labels_ = false;
+  ClassMap class_map_;
+};
+
+// Names of the folders under ROOT/sequences, sorted; DataError when ROOT has
+// no sequences folder.
+std::vector<std::string> list_sequences(const std::string& root);
+
+// A .label file: semantic id (< 2^16) | instance id (< 2^16) << 16 per point.
+// `instance_ids` may be empty (all 0). Atomic. std::invalid_argument for ids
+// out of range or mismatched lengths.
+void write_label_file(const std::string& path, const std::vector<uint32_t>& semantic_ids,
+                      const std::vector<uint32_t>& instance_ids);
+
+// The raw uint32 entries of a .label file; DataError for a missing file, a
+// size that is not a multiple of 4, or a count other than expected_count.
+std::vector<uint32_t> read_label_file(const std::string& path, size_t expected_count);
+
+// poses.txt from lidar world poses (written as Tr * pose * Tr^-1, the inverse
+// of the reader) and times.txt; atomic, full double precision.
+void write_poses(const std::string& path, const std::vector<Pose>& poses, const Pose& Tr = Pose::Identity());
+void write_times(const std::string& path, const std::vector<double>& times);
+
+// Readers of poses.txt (lidar world poses Tr^-1 * P * Tr) and times.txt.
+std::vector<Pose> read_poses(const std::string& path, const Pose& Tr = Pose::Identity());
+std::vector<double> read_times(const std::string& path);
+
+}  // namespace roctomap::data
