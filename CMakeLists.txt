@@ -51,6 +51,7 @@ endif()
 
 add_subdirectory(src/nn)
 add_subdirectory(src/data)
+add_subdirectory(src/sim)
 add_subdirectory(src/train)
 add_subdirectory(src/infer)
 

@@ -6,7 +6,7 @@ file(GLOB ROCTOMAP_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*/
 foreach(src ${ROCTOMAP_TEST_SOURCES})
   get_filename_component(name ${src} NAME_WE)
   add_executable(${name} ${src})
-  target_link_libraries(${name} PRIVATE roctomap_nn roctomap_train roctomap_data GTest::gtest GTest::gtest_main
+  target_link_libraries(${name} PRIVATE roctomap_nn roctomap_train roctomap_data roctomap_sim GTest::gtest GTest::gtest_main
                         hdf5::hdf5 ${HDF5_C_LIBRARIES})
   target_include_directories(${name} PRIVATE ${HDF5_INCLUDE_DIRS} ${CMAKE_CURRENT_SOURCE_DIR})
   target_compile_definitions(${name} PRIVATE ROCTOMAP_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
@@ -37,3 +37,5 @@ add_test(NAME cli_help COMMAND roctomap --help)
 add_test(NAME cli_train_detector_help COMMAND roctomap train detector --help)
 add_test(NAME cli_smoke_train_detector COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/smoke_train_detector.sh $<TARGET_FILE:roctomap>)
 set_tests_properties(cli_smoke_train_detector PROPERTIES ENVIRONMENT "OMP_WAIT_POLICY=PASSIVE")
+add_test(NAME cli_simulate_tiny COMMAND bash -c "d=$(mktemp -d) && $<TARGET_FILE:roctomap> simulate --out $d/sim --days 2 --scans-per-day 3 --azimuth-steps 128 && test -s $d/sim/summary.json && test -s $d/sim/bev_day01.png && test -s $d/sim/sequences/02/poses.txt; r=$?; rm -rf $d; exit $r")
+set_tests_properties(cli_simulate_tiny PROPERTIES ENVIRONMENT "OMP_WAIT_POLICY=PASSIVE")

@@ -6,5 +6,6 @@
 namespace roctomap::cli {
 
 void add_train(CLI::App& app);
+void add_simulate(CLI::App& app);
 
 }  // namespace roctomap::cli

@@ -25,6 +25,7 @@ int main(int argc, char** argv) {
     spdlog::set_pattern("[%H:%M:%S] %^%l%$ %v");
   });
   roctomap::cli::add_train(app);
+  roctomap::cli::add_simulate(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
