@@ -6,7 +6,7 @@ file(GLOB ROCTOMAP_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*/
 foreach(src ${ROCTOMAP_TEST_SOURCES})
   get_filename_component(name ${src} NAME_WE)
   add_executable(${name} ${src})
-  target_link_libraries(${name} PRIVATE roctomap_nn roctomap_train roctomap_data roctomap_sim GTest::gtest GTest::gtest_main
+  target_link_libraries(${name} PRIVATE roctomap_mapping roctomap_nn roctomap_train roctomap_data roctomap_sim GTest::gtest GTest::gtest_main
                         hdf5::hdf5 ${HDF5_C_LIBRARIES})
   target_include_directories(${name} PRIVATE ${HDF5_INCLUDE_DIRS} ${CMAKE_CURRENT_SOURCE_DIR})
   target_compile_definitions(${name} PRIVATE ROCTOMAP_SOURCE_DIR="${PROJECT_SOURCE_DIR}"

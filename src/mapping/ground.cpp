@@ -1,0 +1,154 @@
+#include "mapping/ground.hpp"
+
+#include <Eigen/Eigenvalues>
+#include <algorithm>
+#include <cmath>
+#include <deque>
+#include <numbers>
+
+namespace roctomap::mapping {
+
+namespace {
+
+// n . p + d = 0 with |n| = 1 and n.z > 0: n . p + d is the height above it.
+struct Plane {
+  Eigen::Vector3f n = Eigen::Vector3f::UnitZ();
+  float d = 0.0f;
+  bool valid = false;
+  float height(const Eigen::Vector3f& p) const { return n.dot(p) + d; }
+  // z of the plane above (x, y).
+  float z_at(float x, float y) const { return -(n.x() * x + n.y() * y + d) / n.z(); }
+};
+
+// Least-squares plane (total least squares: the normal is the covariance's
+// smallest eigenvector) through the points `idx` of `scan`.
+Plane fit_plane(const data::Scan& scan, const std::vector<int32_t>& idx) {
+  Plane plane;
+  if (idx.size() < 3) return plane;
+  Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+  for (int32_t i : idx) mean += scan.point(i).cast<double>();
+  mean /= static_cast<double>(idx.size());
+  Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
+  for (int32_t i : idx) {
+    const Eigen::Vector3d q = scan.point(i).cast<double>() - mean;
+    cov += q * q.transpose();
+  }
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(cov);
+  Eigen::Vector3d n = eig.eigenvectors().col(0);  // eigenvalues ascending
+  if (n.z() < 0) n = -n;
+  if (n.z() < 1e-6) return plane;
+  plane.n = n.cast<float>();
+  plane.d = static_cast<float>(-n.dot(mean));
+  plane.valid = true;
+  return plane;
+}
+
+// Steps 1-2 of the header for one cell's points.
+Plane fit_cell(const data::Scan& scan, std::vector<int32_t> idx, const GroundConfig& config) {
+  const size_t lpr_n = std::min<size_t>(static_cast<size_t>(std::max(config.lpr_count, 1)), idx.size());
+  std::vector<float> z(idx.size());
+  for (size_t k = 0; k < idx.size(); ++k) z[k] = scan.xyz[3 * idx[k] + 2];
+  std::nth_element(z.begin(), z.begin() + static_cast<long>(lpr_n - 1), z.end());
+  float lpr = 0.0f;
+  for (size_t k = 0; k < lpr_n; ++k) lpr += z[k];
+  lpr /= static_cast<float>(lpr_n);
+
+  std::vector<int32_t> inliers;
+  for (int32_t i : idx)
+    if (scan.xyz[3 * i + 2] < lpr + config.seed_height) inliers.push_back(i);
+  Plane plane = fit_plane(scan, inliers);
+  for (int it = 0; it < config.fit_iterations && plane.valid; ++it) {
+    inliers.clear();
+    for (int32_t i : idx)
+      if (std::abs(plane.height(scan.point(i))) < config.distance_threshold) inliers.push_back(i);
+    const Plane refit = fit_plane(scan, inliers);
+    if (!refit.valid) break;
+    plane = refit;
+  }
+  return plane;
+}
+
+}  // namespace
+
+std::vector<uint8_t> ground_mask(const data::Scan& scan, const GroundConfig& config) {
+  const size_t n = scan.size();
+  const int side = std::max(1, static_cast<int>(std::ceil(2.0f * config.grid_radius / config.cell_size)));
+  auto cell_coord = [&](float v) {
+    const int c = static_cast<int>(std::floor((v + config.grid_radius) / config.cell_size));
+    return std::clamp(c, 0, side - 1);
+  };
+  auto centre = [&](int c) { return -config.grid_radius + (static_cast<float>(c) + 0.5f) * config.cell_size; };
+
+  // Bin the points
+  std::vector<int32_t> cell_of(n);
+  std::vector<std::vector<int32_t>> cells(static_cast<size_t>(side) * side);
+  for (size_t i = 0; i < n; ++i) {
+    const int c = cell_coord(scan.xyz[3 * i + 1]) * side + cell_coord(scan.xyz[3 * i]);
+    cell_of[i] = c;
+    cells[c].push_back(static_cast<int32_t>(i));
+  }
+
+  // Fit a plane per cell, steps 1-3 (slope)
+  const float min_nz = std::cos(config.max_slope_deg * std::numbers::pi_v<float> / 180.0f);
+  std::vector<Plane> planes(cells.size());
+  for (size_t c = 0; c < cells.size(); ++c) {
+    if (static_cast<int>(cells[c].size()) < config.min_cell_points) continue;
+    planes[c] = fit_cell(scan, cells[c], config);
+    if (planes[c].valid && planes[c].n.z() < min_nz) planes[c].valid = false;
+  }
+
+  // Step 3 (step): compare with the median of the 8 neighbours' predictions
+  std::vector<uint8_t> keep(cells.size(), 0);
+  std::vector<float> predicted;
+  for (int cy = 0; cy < side; ++cy)
+    for (int cx = 0; cx < side; ++cx) {
+      const int c = cy * side + cx;
+      if (!planes[c].valid) continue;
+      const float x = centre(cx), y = centre(cy);
+      predicted.clear();
+      for (int dy = -1; dy <= 1; ++dy)
+        for (int dx = -1; dx <= 1; ++dx) {
+          const int nx = cx + dx, ny = cy + dy;
+          if ((dx == 0 && dy == 0) || nx < 0 || ny < 0 || nx >= side || ny >= side) continue;
+          if (planes[ny * side + nx].valid) predicted.push_back(planes[ny * side + nx].z_at(x, y));
+        }
+      bool ok = true;
+      if (!predicted.empty()) {
+        std::nth_element(predicted.begin(), predicted.begin() + predicted.size() / 2, predicted.end());
+        ok = planes[c].z_at(x, y) <= predicted[predicted.size() / 2] + config.max_step;
+      }
+      keep[c] = ok ? 1 : 0;
+    }
+  for (size_t c = 0; c < cells.size(); ++c)
+    if (!keep[c]) planes[c].valid = false;
+
+  // Step 4: cells without a plane inherit the nearest one (breadth-first)
+  std::deque<int> queue;
+  for (size_t c = 0; c < cells.size(); ++c)
+    if (planes[c].valid) queue.push_back(static_cast<int>(c));
+  std::vector<uint8_t> has(cells.size(), 0);
+  for (int c : queue) has[c] = 1;
+  while (!queue.empty()) {
+    const int c = queue.front();
+    queue.pop_front();
+    const int cx = c % side, cy = c / side;
+    const int nb[4][2] = {{1, 0}, {-1, 0}, {0, 1}, {0, -1}};
+    for (const auto& d : nb) {
+      const int nx = cx + d[0], ny = cy + d[1];
+      if (nx < 0 || ny < 0 || nx >= side || ny >= side || has[ny * side + nx]) continue;
+      has[ny * side + nx] = 1;
+      planes[ny * side + nx] = planes[c];
+      queue.push_back(ny * side + nx);
+    }
+  }
+
+  // Label the points
+  std::vector<uint8_t> mask(n, 0);
+  for (size_t i = 0; i < n; ++i) {
+    const Plane& plane = planes[cell_of[i]];
+    mask[i] = plane.valid && plane.height(scan.point(i)) < config.distance_threshold ? 1 : 0;
+  }
+  return mask;
+}
+
+}  // namespace roctomap::mapping

@@ -1,0 +1,160 @@
+// Ground removal: a simulated sloped street with a curb and objects standing
+// on it (ground and object points known by construction), and the labelled
+// cars of the real KITTI frames (their upper parts must not be ground).
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <numbers>
+#include <random>
+
+#include "data/kitti_object.hpp"
+#include "mapping/ground.hpp"
+#include "train/classes.hpp"
+
+namespace fs = std::filesystem;
+using namespace roctomap;
+using namespace roctomap::mapping;
+
+namespace {
+
+const std::string kTraining = std::string(ROCTOMAP_SHARED_DATA_DIR) + "/kitti_object/training";
+
+// The simulated street: a 5-degree slope along x, the sensor 1.73 m above
+// the road at the origin, and a 15 cm curb up to the sidewalk at y > 6 m.
+float street_z(float x, float y) {
+  return -1.73f + std::tan(5.0f * std::numbers::pi_v<float> / 180.0f) * x + (y > 6.0f ? 0.15f : 0.0f);
+}
+
+struct Street {
+  data::Scan scan;
+  std::vector<uint8_t> is_ground;  // [n] truth
+  std::vector<float> height;       // [n] above the street under the point
+};
+
+void add(Street& s, float x, float y, float h, bool ground) {
+  s.scan.xyz.insert(s.scan.xyz.end(), {x, y, street_z(x, y) + h});
+  s.is_ground.push_back(ground ? 1 : 0);
+  s.height.push_back(h);
+}
+
+// Ground sampled like a lidar (density falling as 1/r from 3 to 50 m, with
+// 2 cm noise), then boxes (vehicles) and cylinders (poles, people) whose
+// surfaces follow the street under them.
+Street make_street(uint32_t seed) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<float> u(0.0f, 1.0f);
+  std::normal_distribution<float> noise(0.0f, 0.02f);
+  Street s;
+  for (int k = 0; k < 60000; ++k) {
+    const float r = 3.0f + 47.0f * u(rng), a = 2.0f * std::numbers::pi_v<float> * u(rng);
+    add(s, r * std::cos(a), r * std::sin(a), noise(rng), true);
+  }
+  // Boxes: centre (x, y), length, width, height
+  const float boxes[][5] = {{8, 2, 4.2f, 1.8f, 1.5f},  {-12, -3, 4.5f, 1.9f, 1.6f}, {20, -4, 4.0f, 1.7f, 1.4f},
+                            {-25, 3, 6.0f, 2.4f, 2.8f}, {3, -9, 4.0f, 1.8f, 1.5f},   {15, 9, 2.0f, 2.0f, 1.0f},
+                            {-6, 10, 3.0f, 1.0f, 2.0f}, {30, 1, 4.2f, 1.8f, 1.5f}};
+  for (const auto& b : boxes) {
+    const int n = static_cast<int>(300 * b[2] * b[4]);
+    for (int k = 0; k < n; ++k) {
+      const float h = b[4] * u(rng), t = u(rng) - 0.5f;
+      const int side = k % 4;
+      const float x = b[0] + (side < 2 ? t * b[2] : (side == 2 ? 0.5f : -0.5f) * b[2]);
+      const float y = b[1] + (side < 2 ? (side == 0 ? 0.5f : -0.5f) * b[3] : t * b[3]);
+      add(s, x, y, h, false);
+    }
+    for (int k = 0; k < 200; ++k)  // top
+      add(s, b[0] + (u(rng) - 0.5f) * b[2], b[1] + (u(rng) - 0.5f) * b[3], b[4], false);
+  }
+  // Cylinders: centre (x, y), radius, height
+  const float cylinders[][4] = {{5, -5, 0.3f, 1.8f}, {-4, 7, 0.1f, 4.0f}, {12, 7.5f, 0.25f, 1.7f},
+                                {-18, -8, 0.3f, 1.8f}, {25, -10, 0.15f, 3.0f}};
+  for (const auto& c : cylinders)
+    for (int k = 0; k < 400; ++k) {
+      const float a = 2.0f * std::numbers::pi_v<float> * u(rng);
+      add(s, c[0] + c[2] * std::cos(a), c[1] + c[2] * std::sin(a), c[3] * u(rng), false);
+    }
+  return s;
+}
+
+}  // namespace
+
+// Ground recall 1.000 and object rejection 0.983 measured (seeds 7, 8): the
+// floors leave margin for other seeds. Object points count from 0.25 m up:
+// below the threshold (0.2 m) plus the noise, a point is indistinguishable
+// from the road it stands on. The measured misses all lie below 0.36 m.
+TEST(Ground, SlopedStreetWithCurbAndObjects) {
+  for (uint32_t seed : {7u, 8u}) {
+    const Street s = make_street(seed);
+    const auto t0 = std::chrono::steady_clock::now();
+    const std::vector<uint8_t> mask = ground_mask(s.scan);
+    const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    size_t ground = 0, ground_hit = 0, object = 0, object_ok = 0, curb = 0, curb_hit = 0;
+    for (size_t i = 0; i < s.scan.size(); ++i) {
+      if (s.is_ground[i]) {
+        ++ground;
+        ground_hit += mask[i];
+        const float y = s.scan.xyz[3 * i + 1];
+        if (std::abs(y - 6.0f) < 1.0f) {
+          ++curb;
+          curb_hit += mask[i];
+        }
+      } else if (s.height[i] > 0.25f) {
+        ++object;
+        object_ok += mask[i] ? 0 : 1;
+      }
+    }
+    const double recall = double(ground_hit) / ground, rejection = double(object_ok) / object;
+    const double curb_recall = double(curb_hit) / curb;
+    std::printf("seed %u: ground recall %.4f (%zu points), within 1 m of the curb %.4f, object points non-ground %.4f "
+                "(%zu), %.1f ms\n",
+                seed, recall, ground, curb_recall, rejection, object, ms);
+    EXPECT_GT(recall, 0.95) << "seed " << seed;
+    EXPECT_GT(curb_recall, 0.95) << "seed " << seed;
+    EXPECT_GT(rejection, 0.95) << "seed " << seed;
+  }
+}
+
+TEST(Ground, EmptyAndTinyScans) {
+  data::Scan scan;
+  EXPECT_TRUE(ground_mask(scan).empty());
+  scan.xyz = {1, 2, -1.7f, 3, 4, -1.7f};
+  EXPECT_EQ(ground_mask(scan).size(), 2u);  // too few points for any plane: nothing is ground
+}
+
+// The upper parts of labelled cars (more than 0.3 m above the box bottom)
+// in the 16 real KITTI frames.
+TEST(Ground, KittiCarsAreNotGround) {
+  if (!fs::is_directory(kTraining)) GTEST_SKIP() << "shared KITTI samples not found at " << kTraining;
+  size_t car_points = 0, car_ok = 0, points = 0, ground = 0;
+  double ms = 0.0;
+  int frames = 0;
+  for (int index : data::list_kitti_object_frames(kTraining)) {
+    const data::KittiObjectFrame frame = data::read_kitti_object_frame(kTraining, index);
+    const auto t0 = std::chrono::steady_clock::now();
+    const std::vector<uint8_t> mask = ground_mask(frame.scan);
+    ++frames;
+    ms += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    points += mask.size();
+    for (uint8_t m : mask) ground += m;
+    size_t frame_points = 0, frame_ok = 0;
+    for (size_t b = 0; b < frame.boxes.size(); ++b) {
+      if (frame.box_class[b] != kCar) continue;
+      const double bottom = frame.boxes[b].center.z() - 0.5 * frame.boxes[b].size.z();
+      for (int32_t i : data::points_in_box(frame.scan, frame.boxes[b])) {
+        if (frame.scan.xyz[3 * i + 2] <= bottom + 0.3) continue;
+        ++frame_points;
+        frame_ok += mask[i] ? 0 : 1;
+      }
+    }
+    car_points += frame_points;
+    car_ok += frame_ok;
+    if (frame_points > 0) std::printf("frame %06d: car points non-ground %.4f (%zu)\n", index, double(frame_ok) / frame_points, frame_points);
+  }
+  const double rate = double(car_ok) / car_points;
+  std::printf("KITTI: car points non-ground %.4f of %zu; ground %.3f of all points; %.1f ms per frame\n", rate,
+              car_points, double(ground) / points, ms / frames);
+  EXPECT_GT(rate, 0.95);
+}
