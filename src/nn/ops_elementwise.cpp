@@ -66,23 +66,10 @@ Var add_signed(const char* op, const Var& a, const Var& b, float sign) {
 }
 
 // Shared body of the unary ops whose derivative is a function of the output y.
-template <class Fwd, class DyFromY>
-Var unary(const Var& x, Fwd fwd, DyFromY dy) {
-  Tensor y = Tensor::empty(x.shape());
-  map1(y.data(), x.value.data(), y.numel(), fwd);
-  if (!any_recorded({&x})) return Var(y);
-  const int xid = x.id;
-  const Tensor yv = y;
-  return x.tape->record(y, [=](Tape& t, const Tensor& g) {
-    Tensor dx = Tensor::empty(g.shape());
-    map2(dx.data(), g.data(), yv.data(), g.numel(), [dy](float gi, float yi) { return gi * dy(yi); });
-    t.accumulate(xid, std::move(dx));
-  });
-}
-
-// As unary, with the forward given as an Eigen array expression.
+// The forward is an Eigen array expression, so that Eigen's vectorised
+// functions are used (libm's transcendental functions are scalar).
 template <class FwdArray, class DyFromY>
-Var unary_vec(const Var& x, FwdArray fwd, DyFromY dy) {
+Var unary(const Var& x, FwdArray fwd, DyFromY dy) {
   Tensor y = Tensor::empty(x.shape());
   y.vec().array() = fwd(x.value.vec().array());
   if (!any_recorded({&x})) return Var(y);
@@ -141,17 +128,15 @@ Var scale(const Var& x, float s) {
 }
 
 Var relu(const Var& x) {
-  return unary(x, [](float v) { return v > 0.0f ? v : 0.0f; },
-               [](float y) { return y > 0.0f ? 1.0f : 0.0f; });
+  return unary(x, [](auto in) { return in.max(0.0f); }, [](float y) { return y > 0.0f ? 1.0f : 0.0f; });
 }
 
-// sigmoid and tanh use Eigen's vectorised functions (libm's are scalar).
 Var sigmoid(const Var& x) {
-  return unary_vec(x, [](auto in) { return in.logistic(); }, [](float y) { return y * (1.0f - y); });
+  return unary(x, [](auto in) { return in.logistic(); }, [](float y) { return y * (1.0f - y); });
 }
 
 Var tanh(const Var& x) {
-  return unary_vec(x, [](auto in) { return in.tanh(); }, [](float y) { return 1.0f - y * y; });
+  return unary(x, [](auto in) { return in.tanh(); }, [](float y) { return 1.0f - y * y; });
 }
 
 Var dropout(const Var& x, float p, bool training, Rng& rng) {

@@ -12,13 +12,14 @@
 #include "data/hdl32.hpp"
 #include "data/kitti_object.hpp"
 #include "data/velodyne_bin.hpp"
+#include "common/data_testing.hpp"
 
 namespace fs = std::filesystem;
 using namespace roctomap::data;
 
 namespace {
 
-const std::string kTraining = std::string(ROCTOMAP_SHARED_DATA_DIR) + "/kitti_object/training";
+const std::string& kTraining = roctomap::testing::kKittiTraining;
 
 // A point at `range` metres, azimuth `az` and elevation `elev` (degrees).
 Eigen::Vector3f polar(double range, double az_deg, double elev_deg) {

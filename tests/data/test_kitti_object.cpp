@@ -17,6 +17,7 @@
 
 #include "data/kitti_object.hpp"
 #include "train/classes.hpp"
+#include "common/data_testing.hpp"
 
 namespace fs = std::filesystem;
 using namespace roctomap;
@@ -24,10 +25,7 @@ using namespace roctomap::data;
 
 namespace {
 
-const std::string kTraining = std::string(ROCTOMAP_SHARED_DATA_DIR) + "/kitti_object/training";
-
-#define SKIP_WITHOUT_KITTI()                                                        \
-  if (!fs::is_directory(kTraining)) GTEST_SKIP() << "shared KITTI samples not found at " << kTraining
+const std::string& kTraining = roctomap::testing::kKittiTraining;
 
 // The 16 real frames, read once for the whole file.
 const std::vector<KittiObjectFrame>& frames() {

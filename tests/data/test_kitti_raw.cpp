@@ -18,12 +18,15 @@
 #include "data/oxts.hpp"
 #include "data/tracklets.hpp"
 #include "train/classes.hpp"
+#include "common/data_testing.hpp"
 
 namespace fs = std::filesystem;
 using namespace roctomap;
 using namespace roctomap::data;
 
 namespace {
+
+using roctomap::testing::expect_data_error;
 
 const fs::path kDay = fs::path(ROCTOMAP_SHARED_DATA_DIR) / "kitti_raw" / "2011_09_26";
 const char* kDrive = "2011_09_26_drive_0001_sync";
@@ -32,17 +35,6 @@ const char* kDrive = "2011_09_26_drive_0001_sync";
   if (!fs::is_directory(kDay / kDrive))                                                              \
   GTEST_SKIP() << "no KITTI raw drive at " << (kDay / kDrive) << " (shared data not present)"
 
-// `fn` throws a DataError whose message names `file` and contains `problem`.
-void expect_data_error(const std::function<void()>& fn, const std::string& file, const std::string& problem) {
-  try {
-    fn();
-    ADD_FAILURE() << "no DataError (expected '" << problem << "')";
-  } catch (const DataError& e) {
-    const std::string msg = e.what();
-    EXPECT_NE(msg.find(file), std::string::npos) << "message does not name " << file << ": " << msg;
-    EXPECT_NE(msg.find(problem), std::string::npos) << "message does not say '" << problem << "': " << msg;
-  }
-}
 
 // Reference nearest-neighbour search: points hashed into 1 m cells, a query
 // looks at the 27 cells around it, so distances up to 1 m are exact and

@@ -11,12 +11,15 @@
 
 #include "data/point_cloud_io.hpp"
 #include "train/classes.hpp"
+#include "common/data_testing.hpp"
 
 namespace fs = std::filesystem;
 using namespace roctomap;
 using namespace roctomap::data;
 
 namespace {
+
+using roctomap::testing::expect_data_error;
 
 class PointCloudIo : public ::testing::Test {
  protected:
@@ -34,17 +37,6 @@ class PointCloudIo : public ::testing::Test {
   void TearDown() override { fs::remove_all(dir); }
   std::string path(const std::string& name) const { return (dir / name).string(); }
 
-  // `fn` throws a DataError whose message names `file` and contains `problem`.
-  static void expect_data_error(const std::function<void()>& fn, const std::string& file, const std::string& problem) {
-    try {
-      fn();
-      ADD_FAILURE() << "no DataError (expected '" << problem << "')";
-    } catch (const DataError& e) {
-      const std::string msg = e.what();
-      EXPECT_NE(msg.find(file), std::string::npos) << "message does not name " << file << ": " << msg;
-      EXPECT_NE(msg.find(problem), std::string::npos) << "message does not say '" << problem << "': " << msg;
-    }
-  }
 
   fs::path dir;
   Scan scan;

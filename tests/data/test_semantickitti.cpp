@@ -12,12 +12,15 @@
 #include "data/semantickitti.hpp"
 #include "data/velodyne_bin.hpp"
 #include "train/classes.hpp"
+#include "common/data_testing.hpp"
 
 namespace fs = std::filesystem;
 using namespace roctomap;
 using namespace roctomap::data;
 
 namespace {
+
+using roctomap::testing::expect_data_error;
 
 // Tr (lidar -> camera) of the tiny sequence: not the identity, and not a
 // rotation about z only, so a wrong side of Tr shows.
@@ -95,17 +98,6 @@ class TinySequence : public ::testing::Test {
     for (const auto& l : lines) out << l << '\n';
   }
 
-  // `fn` throws a DataError whose message names `file` and contains `problem`.
-  static void expect_data_error(const std::function<void()>& fn, const std::string& file, const std::string& problem) {
-    try {
-      fn();
-      ADD_FAILURE() << "no DataError (expected '" << problem << "')";
-    } catch (const DataError& e) {
-      const std::string msg = e.what();
-      EXPECT_NE(msg.find(file), std::string::npos) << "message does not name " << file << ": " << msg;
-      EXPECT_NE(msg.find(problem), std::string::npos) << "message does not say '" << problem << "': " << msg;
-    }
-  }
 
   fs::path root, dir;
   std::vector<Scan> scans;

@@ -18,6 +18,7 @@
 #include "mapping/clustering.hpp"
 #include "mapping/ground.hpp"
 #include "train/classes.hpp"
+#include "common/data_testing.hpp"
 
 namespace fs = std::filesystem;
 using namespace roctomap;
@@ -25,10 +26,7 @@ using namespace roctomap::mapping;
 
 namespace {
 
-const std::string kTraining = std::string(ROCTOMAP_SHARED_DATA_DIR) + "/kitti_object/training";
-
-#define SKIP_WITHOUT_KITTI() \
-  if (!fs::is_directory(kTraining)) GTEST_SKIP() << "shared KITTI samples not found at " << kTraining
+const std::string& kTraining = roctomap::testing::kKittiTraining;
 
 // A partition as a sorted set of sorted index sets.
 std::vector<std::vector<int32_t>> partition(const std::vector<Cluster>& clusters) {
