@@ -23,6 +23,7 @@ find_package(spdlog REQUIRED)
 find_package(nlohmann_json REQUIRED)
 find_package(PNG REQUIRED)
 find_package(yaml-cpp REQUIRED)
+find_package(octomap REQUIRED)
 find_package(PCL 1.12 REQUIRED COMPONENTS common io search kdtree segmentation sample_consensus)
 
 add_library(roctomap_options INTERFACE)

@@ -209,9 +209,11 @@ Scan SemanticKittiSequence::scan(size_t i) const {
     const std::vector<uint32_t> raw = read_label_file(label_paths_[i], s.size());
     s.label.resize(raw.size());
     s.instance.resize(raw.size());
+    s.semantic.resize(raw.size());
     for (size_t k = 0; k < raw.size(); ++k) {
       s.label[k] = map_label(class_map_, raw[k]);
       s.instance[k] = raw[k] >> 16;
+      s.semantic[k] = static_cast<uint16_t>(raw[k] & 0xFFFF);
     }
   }
   return s;

@@ -36,7 +36,8 @@ class SemanticKittiSequence {
 
   size_t size() const { return scan_paths_.size(); }
   // Scan i: points, time, frame index (from its file name) and, when the
-  // sequence has labels, classes through the class map and instance ids.
+  // sequence has labels, classes through the class map, instance ids and the
+  // raw semantic ids.
   // DataError when its label count differs from its point count.
   Scan scan(size_t i) const;
   const Pose& pose(size_t i) const { return poses_.at(i); }

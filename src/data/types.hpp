@@ -27,6 +27,7 @@ struct Scan {
   // when the scan is unlabelled.
   std::vector<int32_t> label;
   std::vector<uint32_t> instance;  // [n] or empty: object instance ids
+  std::vector<uint16_t> semantic;  // [n] or empty: the dataset's own semantic ids (SemanticKITTI)
   double time = 0.0;               // seconds
   int64_t index = 0;               // frame number within its sequence
 

@@ -7,5 +7,6 @@ namespace roctomap::cli {
 
 void add_train(CLI::App& app);
 void add_simulate(CLI::App& app);
+void add_groundtruth(CLI::App& app);
 
 }  // namespace roctomap::cli

@@ -26,6 +26,7 @@ int main(int argc, char** argv) {
   });
   roctomap::cli::add_train(app);
   roctomap::cli::add_simulate(app);
+  roctomap::cli::add_groundtruth(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

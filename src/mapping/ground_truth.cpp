@@ -1,0 +1,195 @@
+#include "mapping/ground_truth.hpp"
+
+#include <octomap/OcTree.h>
+
+#include <array>
+#include <bit>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+
+#include "data/point_cloud_io.hpp"
+#include "nn/atomic_file.hpp"
+#include "train/classes.hpp"
+
+namespace roctomap::mapping {
+namespace {
+
+// The dynamic classes whose overlap in one cell makes it "do not care".
+constexpr uint8_t kDynPedestrian = 1, kDynCyclist = 2, kDynMovingCar = 4;
+
+uint8_t dynamic_bit(int32_t cls, bool has_semantic, uint16_t semantic) {
+  if (has_semantic) {
+    switch (semantic) {
+      case 30: case 254: return kDynPedestrian;  // person, moving-person
+      case 31: case 253: return kDynCyclist;     // bicyclist, moving-bicyclist
+      case 252: return kDynMovingCar;            // moving-car
+      default: return 0;
+    }
+  }
+  if (cls == kPedestrian) return kDynPedestrian;
+  if (cls == kCyclist) return kDynCyclist;
+  return 0;
+}
+
+struct CellCounts {
+  std::array<uint32_t, kNumClasses> cls{};
+  uint32_t ignore = 0;
+  uint8_t dynamic = 0;
+};
+
+int32_t decide(const CellCounts& c, double majority) {
+  uint32_t total = 0, best = 0;
+  int32_t best_cls = kIgnoreLabel;
+  for (int k = 0; k < kNumClasses; ++k) {
+    total += c.cls[k];
+    if (c.cls[k] > best) {
+      best = c.cls[k];
+      best_cls = k;
+    }
+  }
+  if (total == 0) return kIgnoreLabel;                       // only "do not care" points
+  if (std::popcount(c.dynamic) >= 2) return kIgnoreLabel;    // dynamic classes overlap
+  if (best <= majority * total) return kIgnoreLabel;         // no clear majority
+  return best_cls;
+}
+
+}  // namespace
+
+void GroundTruthMap::add(const GroundTruthCell& c) {
+  const uint64_t k = pack(c.key);
+  auto [it, fresh] = index_.emplace(k, cells_.size());
+  if (!fresh) throw std::invalid_argument("GroundTruthMap::add: duplicate cell");
+  cells_.push_back(c);
+}
+
+int32_t GroundTruthMap::label_at(const uint16_t key[3]) const {
+  auto it = index_.find(pack(key));
+  return it == index_.end() ? kNoCell : cells_[it->second].label;
+}
+
+Eigen::Vector3d GroundTruthMap::centre(const GroundTruthCell& c) const {
+  octomap::OcTree tree(resolution_);
+  const octomap::point3d p = tree.keyToCoord(octomap::OcTreeKey(c.key[0], c.key[1], c.key[2]));
+  return {p.x(), p.y(), p.z()};
+}
+
+std::vector<int64_t> GroundTruthMap::cells_per_label() const {
+  std::vector<int64_t> n(kNumClasses + 1, 0);
+  for (const auto& c : cells_) ++n[c.label >= 0 ? c.label : kNumClasses];
+  return n;
+}
+
+GroundTruthMap build_ground_truth(const data::SemanticKittiSequence& day, const GroundTruthConfig& config) {
+  if (!day.has_labels()) throw data::DataError(day.dir(), "the sequence has no labels: no ground truth can be built");
+  octomap::OcTree tree(config.resolution);
+  std::unordered_map<uint64_t, CellCounts> counts;
+  std::vector<uint64_t> order;  // first-seen order: the output does not depend on hashing
+  const double max_r2 = config.max_range * config.max_range;
+  for (size_t i = 0; i < day.size(); ++i) {
+    const data::Scan scan = day.scan(i);
+    const data::Pose& pose = day.pose(i);
+    const bool has_semantic = scan.semantic.size() == scan.size();
+    for (size_t k = 0; k < scan.size(); ++k) {
+      const Eigen::Vector3d p = scan.point(k).cast<double>();
+      if (p.squaredNorm() > max_r2) continue;
+      const Eigen::Vector3d w = pose * p;
+      octomap::OcTreeKey key;
+      if (!tree.coordToKeyChecked(w.x(), w.y(), w.z(), key)) continue;
+      const uint64_t packed = uint64_t{key[0]} | uint64_t{key[1]} << 16 | uint64_t{key[2]} << 32;
+      auto [it, fresh] = counts.try_emplace(packed);
+      if (fresh) order.push_back(packed);
+      CellCounts& c = it->second;
+      const int32_t cls = scan.label[k];
+      if (cls < 0) {
+        ++c.ignore;
+        continue;
+      }
+      ++c.cls[cls];
+      c.dynamic |= dynamic_bit(cls, has_semantic, has_semantic ? scan.semantic[k] : 0);
+    }
+  }
+  GroundTruthMap map(config.resolution);
+  for (uint64_t packed : order) {
+    const CellCounts& c = counts[packed];
+    GroundTruthCell cell;
+    cell.key[0] = static_cast<uint16_t>(packed & 0xFFFF);
+    cell.key[1] = static_cast<uint16_t>((packed >> 16) & 0xFFFF);
+    cell.key[2] = static_cast<uint16_t>((packed >> 32) & 0xFFFF);
+    cell.label = decide(c, config.majority);
+    cell.points = c.ignore;
+    for (uint32_t v : c.cls) cell.points += v;
+    map.add(cell);
+  }
+  return map;
+}
+
+void save_ground_truth(const std::string& path, const GroundTruthMap& map) {
+  data::Scan cloud;
+  cloud.xyz.reserve(map.cells().size() * 3);
+  cloud.label.reserve(map.cells().size());
+  for (const auto& c : map.cells()) {
+    const Eigen::Vector3d p = map.centre(c);
+    cloud.xyz.insert(cloud.xyz.end(), {static_cast<float>(p.x()), static_cast<float>(p.y()), static_cast<float>(p.z())});
+    cloud.label.push_back(c.label);
+  }
+  const std::vector<int64_t> per = map.cells_per_label();
+  nlohmann::json side = {{"format", "roctomap ground truth"},
+                         {"version", 1},
+                         {"resolution", map.resolution()},
+                         {"cells", map.cells().size()},
+                         {"cells_per_label", {{"background", per[0]}, {"car", per[1]}, {"pedestrian", per[2]},
+                                              {"cyclist", per[3]}, {"ignore", per[4]}}}};
+  const std::string side_path = path + ".json";
+  nn::AtomicWrite out(side_path);
+  {
+    std::ofstream f(out.temp());
+    f << side.dump(2) << '\n';
+    if (!f) throw data::DataError(side_path, "write failed");
+  }
+  data::write_point_cloud(path, cloud, true);
+  out.commit();
+}
+
+GroundTruthMap load_ground_truth(const std::string& path, double expected_resolution) {
+  const std::string side_path = path + ".json";
+  std::ifstream f(side_path);
+  if (!f) throw data::DataError(side_path, "missing: a ground-truth map needs its side file with the resolution");
+  nlohmann::json side;
+  try {
+    side = nlohmann::json::parse(f);
+  } catch (const std::exception& e) {
+    throw data::DataError(side_path, std::string("not valid JSON: ") + e.what());
+  }
+  if (!side.contains("resolution") || !side["resolution"].is_number())
+    throw data::DataError(side_path, "no numeric 'resolution'");
+  const double res = side["resolution"];
+  if (!(res > 0)) throw data::DataError(side_path, "resolution must be positive");
+  if (expected_resolution > 0 && std::abs(res - expected_resolution) > 1e-9)
+    throw data::DataError(path, "ground truth at resolution " + std::to_string(res) + " m, the map uses " +
+                                    std::to_string(expected_resolution) + " m");
+  const data::Scan cloud = data::read_point_cloud(path);
+  if (cloud.label.size() != cloud.size()) throw data::DataError(path, "the cloud has no label field");
+  octomap::OcTree tree(res);
+  GroundTruthMap map(res);
+  for (size_t i = 0; i < cloud.size(); ++i) {
+    const Eigen::Vector3f p = cloud.point(i);
+    octomap::OcTreeKey key;
+    if (!tree.coordToKeyChecked(p.x(), p.y(), p.z(), key))
+      throw data::DataError(path, "cell " + std::to_string(i) + " lies outside the map's extent");
+    const octomap::point3d c = tree.keyToCoord(key);
+    if (std::abs(c.x() - p.x()) > 0.01 * res || std::abs(c.y() - p.y()) > 0.01 * res || std::abs(c.z() - p.z()) > 0.01 * res)
+      throw data::DataError(path, "cell " + std::to_string(i) + " is not a cell centre at " + std::to_string(res) + " m");
+    const int32_t label = cloud.label[i];
+    if (label < kIgnoreLabel || label >= kNumClasses)
+      throw data::DataError(path, "cell " + std::to_string(i) + " has label " + std::to_string(label));
+    GroundTruthCell cell{{key[0], key[1], key[2]}, label, 0};
+    if (map.label_at(cell.key) != GroundTruthMap::kNoCell)
+      throw data::DataError(path, "cell " + std::to_string(i) + " appears twice");
+    map.add(cell);
+  }
+  return map;
+}
+
+}  // namespace roctomap::mapping
