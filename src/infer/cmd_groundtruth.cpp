@@ -2,6 +2,7 @@
 #include <spdlog/spdlog.h>
 
 #include "data/class_map.hpp"
+#include "data/point_cloud_io.hpp"
 #include "infer/commands.hpp"
 #include "mapping/ground_truth.hpp"
 
@@ -9,7 +10,7 @@ namespace roctomap::cli {
 namespace {
 
 struct GroundTruthOptions {
-  std::string data, day, out, class_map;
+  std::string data, day, out, class_map, annotation;
   mapping::GroundTruthConfig config;
 };
 
@@ -17,8 +18,17 @@ void run_groundtruth(const GroundTruthOptions& o) {
   const data::ClassMap cm =
       o.class_map.empty() ? data::default_semantickitti_class_map() : data::load_class_map(o.class_map);
   const auto seq = data::SemanticKittiSequence::open(o.data, o.day, cm);
-  spdlog::info("day {}: {} labelled scans, cells of {} m", o.day, seq.size(), o.config.resolution);
-  const mapping::GroundTruthMap map = mapping::build_ground_truth(seq, o.config);
+  // An annotated map (given, or ROOT/sequences/SS/annotation.ply|pcd) takes
+  // precedence over per-scan labels.
+  const std::string annotation = !o.annotation.empty() ? o.annotation : mapping::find_annotation(seq.dir());
+  mapping::GroundTruthMap map;
+  if (!annotation.empty()) {
+    spdlog::info("day {}: from the annotated map {}, cells of {} m", o.day, annotation, o.config.resolution);
+    map = mapping::ground_truth_from_annotation(data::read_point_cloud(annotation), o.config);
+  } else {
+    spdlog::info("day {}: {} labelled scans, cells of {} m", o.day, seq.size(), o.config.resolution);
+    map = mapping::build_ground_truth(seq, o.config);
+  }
   mapping::save_ground_truth(o.out, map);
   const auto n = map.cells_per_label();
   spdlog::info("{} cells: background {}, car {}, pedestrian {}, cyclist {}, do not care {}", map.cells().size(),
@@ -35,7 +45,8 @@ void add_groundtruth(CLI::App& app) {
       "Build the annotated map of one day from its labelled scans: each cell (at the map's\n"
       "resolution) takes the majority class of its points over the day; cells where dynamic\n"
       "classes overlap or no class has a clear majority are 'do not care'. Written as a\n"
-      "labelled point cloud of cell centres (.ply or .pcd) with a .json side file.");
+      "labelled point cloud of cell centres (.ply or .pcd) with a .json side file; that file\n"
+      "can be corrected in an annotation tool and given back as the day's --annotation.");
   cmd->add_option("--data", o->data, "Dataset root in the SemanticKITTI layout (ROOT/sequences/SS)")->required();
   cmd->add_option("--day", o->day, "Sequence (day) name, e.g. 08")->required();
   cmd->add_option("--out", o->out, "Output file (.ply or .pcd)")->required();
@@ -44,6 +55,9 @@ void add_groundtruth(CLI::App& app) {
       ->capture_default_str()->check(CLI::Range(0.0, 1.0));
   cmd->add_option("--max-range", o->config.max_range, "Ignore points farther from the sensor (m)")->capture_default_str();
   cmd->add_option("--class-map", o->class_map, "YAML class map (default: SemanticKITTI ids)");
+  cmd->add_option("--annotation", o->annotation,
+                  "Labelled map of the day in the world frame (.ply/.pcd, label = class id) to use instead of\n"
+                  "per-scan labels (default: sequences/SS/annotation.ply or .pcd when present)");
   cmd->callback([o] { run_groundtruth(*o); });
 }
 

@@ -125,6 +125,58 @@ GroundTruthMap build_ground_truth(const data::SemanticKittiSequence& day, const 
   return map;
 }
 
+GroundTruthMap ground_truth_from_annotation(const data::Scan& annotation, const GroundTruthConfig& config) {
+  if (annotation.label.size() != annotation.size())
+    throw std::invalid_argument("ground_truth_from_annotation: the annotation has no labels");
+  octomap::OcTree tree(config.resolution);
+  std::unordered_map<uint64_t, CellCounts> counts;
+  std::vector<uint64_t> order;
+  for (size_t k = 0; k < annotation.size(); ++k) {
+    const Eigen::Vector3f p = annotation.point(k);
+    octomap::OcTreeKey key;
+    if (!tree.coordToKeyChecked(p.x(), p.y(), p.z(), key)) continue;
+    const uint64_t packed = uint64_t{key[0]} | uint64_t{key[1]} << 16 | uint64_t{key[2]} << 32;
+    auto [it, fresh] = counts.try_emplace(packed);
+    if (fresh) order.push_back(packed);
+    const int32_t cls = annotation.label[k];
+    if (cls < 0 || cls >= kNumClasses)
+      ++it->second.ignore;
+    else
+      ++it->second.cls[cls];
+  }
+  GroundTruthMap map(config.resolution);
+  for (uint64_t packed : order) {
+    const CellCounts& c = counts[packed];
+    GroundTruthCell cell{{static_cast<uint16_t>(packed & 0xFFFF), static_cast<uint16_t>((packed >> 16) & 0xFFFF),
+                          static_cast<uint16_t>((packed >> 32) & 0xFFFF)},
+                         decide(c, config.majority), c.ignore};
+    for (uint32_t v : c.cls) cell.points += v;
+    map.add(cell);
+  }
+  return map;
+}
+
+std::string find_annotation(const std::string& sequence_dir) {
+  for (const char* name : {"annotation.ply", "annotation.pcd"}) {
+    const std::filesystem::path p = std::filesystem::path(sequence_dir) / name;
+    if (std::filesystem::is_regular_file(p)) return p.string();
+  }
+  return "";
+}
+
+void label_from_ground_truth(data::Scan& scan, const data::Pose& pose, const GroundTruthMap& map) {
+  octomap::OcTree tree(map.resolution());
+  scan.label.assign(scan.size(), kIgnoreLabel);
+  for (size_t k = 0; k < scan.size(); ++k) {
+    const Eigen::Vector3d w = pose * scan.point(k).cast<double>();
+    octomap::OcTreeKey key;
+    if (!tree.coordToKeyChecked(w.x(), w.y(), w.z(), key)) continue;
+    const uint16_t kk[3] = {key[0], key[1], key[2]};
+    const int32_t l = map.label_at(kk);
+    scan.label[k] = l == GroundTruthMap::kNoCell ? kIgnoreLabel : l;
+  }
+}
+
 void save_ground_truth(const std::string& path, const GroundTruthMap& map) {
   data::Scan cloud;
   cloud.xyz.reserve(map.cells().size() * 3);

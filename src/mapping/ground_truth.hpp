@@ -61,6 +61,20 @@ class GroundTruthMap {
 // need raw SemanticKITTI ids for the moving classes; see Scan::semantic).
 GroundTruthMap build_ground_truth(const data::SemanticKittiSequence& day, const GroundTruthConfig& config);
 
+// The paper's own workflow ("we annotate the maps"): a day may come with a
+// labelled point-cloud map in the world frame (PCD or PLY with a label field,
+// our class ids, e.g. from a point-cloud annotation tool) instead of per-scan
+// labels; by convention ROOT/sequences/SS/annotation.ply or .pcd. Its cells
+// follow the same majority and "do not care" rules (without the dynamic-class
+// rule: an annotation has no motion).
+GroundTruthMap ground_truth_from_annotation(const data::Scan& annotation, const GroundTruthConfig& config);
+// The annotation file of a day, or "" when it has none.
+std::string find_annotation(const std::string& sequence_dir);
+
+// Labels a scan's points from a ground-truth map: each point takes its world
+// cell's label (kIgnoreLabel where the map has no cell).
+void label_from_ground_truth(data::Scan& scan, const data::Pose& pose, const GroundTruthMap& map);
+
 // Stored as a labelled point cloud of the cell centres (PLY or PCD, by the
 // extension; label = class id, ignore = 0xFFFFFFFF) with a JSON side file
 // FILE.json holding the resolution and the per-label counts, so the map can be

@@ -7,6 +7,7 @@
 #include <filesystem>
 
 #include "common/data_testing.hpp"
+#include "data/point_cloud_io.hpp"
 #include "data/semantickitti.hpp"
 #include "data/velodyne_bin.hpp"
 #include "mapping/ground_truth.hpp"
@@ -106,5 +107,36 @@ TEST(GroundTruth, ScansArePlacedWithTheirPoses) {
   ASSERT_EQ(map.cells().size(), 1u);
   EXPECT_EQ(map.cells()[0].points, 2u);
   EXPECT_EQ(label_of(map, 21, 1, 1), kCar);
+  fs::remove_all(root);
+}
+
+TEST(GroundTruth, AnnotatedMapServesAsTheDaysLabels) {
+  // Ground truth from scans, written out, then fed back as the day's
+  // annotated map: the same cells, and scans labelled from it get the labels
+  // of their cells.
+  const std::vector<std::vector<LabelledPoint>> scans = {
+      {{1.0f, 1.0f, 1.0f, 10}, {1.05f, 1.0f, 1.0f, 10}, {3.0f, 1.0f, 1.0f, 50}, {5.0f, 1.0f, 1.0f, 30}}};
+  const fs::path root = write_day("annotation", scans, {data::Pose::Identity()});
+  const auto seq = data::SemanticKittiSequence::open(root.string(), "01", data::default_semantickitti_class_map());
+  const mapping::GroundTruthMap from_scans = mapping::build_ground_truth(seq, {});
+  const std::string path = (root / "sequences" / "01" / "annotation.ply").string();
+  EXPECT_EQ(mapping::find_annotation((root / "sequences" / "01").string()), "");
+  mapping::save_ground_truth(path, from_scans);
+  EXPECT_EQ(mapping::find_annotation((root / "sequences" / "01").string()), path);
+
+  const mapping::GroundTruthMap from_annotation =
+      mapping::ground_truth_from_annotation(data::read_point_cloud(path), {});
+  ASSERT_EQ(from_annotation.cells().size(), from_scans.cells().size());
+  for (const auto& c : from_scans.cells()) EXPECT_EQ(from_annotation.label_at(c.key), c.label);
+
+  data::Scan scan = seq.scan(0);
+  scan.label.clear();
+  mapping::label_from_ground_truth(scan, seq.pose(0), from_annotation);
+  EXPECT_EQ(scan.label, (std::vector<int32_t>{kCar, kCar, kBackground, kPedestrian}));
+  // A point outside every annotated cell is "do not care".
+  data::Scan far;
+  far.xyz = {50.0f, 50.0f, 1.0f};
+  mapping::label_from_ground_truth(far, data::Pose::Identity(), from_annotation);
+  EXPECT_EQ(far.label, (std::vector<int32_t>{kIgnoreLabel}));
   fs::remove_all(root);
 }
