@@ -1,0 +1,81 @@
+#include "train/kitti_samples.hpp"
+
+#include "data/hdl32.hpp"
+#include "data/kitti_object.hpp"
+#include "train/classes.hpp"
+
+namespace roctomap {
+namespace {
+
+// The points of `indices` as a sample, at most `max_points` of them (a random
+// subset, drawn with the frame's own generator).
+ObjectSample take(const data::Scan& scan, const std::vector<int32_t>& indices, int label, int max_points,
+                  nn::Rng& rng) {
+  std::vector<int32_t> idx = indices;
+  if (static_cast<int>(idx.size()) > max_points) {
+    for (int i = 0; i < max_points; ++i) std::swap(idx[i], idx[i + rng.below(idx.size() - i)]);
+    idx.resize(max_points);
+  }
+  ObjectSample s;
+  s.label = label;
+  s.points.reserve(3 * idx.size());
+  for (int32_t k : idx) s.points.insert(s.points.end(), {scan.xyz[3 * k], scan.xyz[3 * k + 1], scan.xyz[3 * k + 2]});
+  return s;
+}
+
+}  // namespace
+
+std::vector<ObjectSample> kitti_object_samples(const std::string& training_dir, const KittiSampleConfig& config,
+                                               uint64_t seed, int max_frames, KittiSampleStats* stats) {
+  KittiSampleStats local;
+  KittiSampleStats& st = stats ? *stats : local;
+  std::vector<ObjectSample> out;
+  std::vector<int> frames = data::list_kitti_object_frames(training_dir);
+  if (max_frames > 0 && static_cast<int>(frames.size()) > max_frames) frames.resize(max_frames);
+  for (int index : frames) {
+    nn::Rng rng(seed * 7919u + static_cast<uint64_t>(index));
+    data::KittiObjectFrame frame = data::read_kitti_object_frame(training_dir, index);
+    frame.scan.label = data::label_points(frame);
+    // Per-point box membership, so that object samples keep exactly the
+    // points of their box after the ring conversion.
+    std::vector<int32_t> box_of(frame.scan.size(), -1);
+    for (size_t b = 0; b < frame.boxes.size(); ++b) {
+      if (frame.box_class[b] < kCar) continue;
+      for (int32_t k : data::points_in_box(frame.scan, frame.boxes[b])) box_of[k] = static_cast<int32_t>(b);
+    }
+    data::Scan scan = frame.scan;
+    std::vector<int32_t> kept;
+    if (config.to_hdl32) {
+      scan = data::convert_to_hdl32(frame.scan, {}, &kept);
+    } else {
+      kept.resize(frame.scan.size());
+      for (size_t k = 0; k < kept.size(); ++k) kept[k] = static_cast<int32_t>(k);
+    }
+    // Objects.
+    std::vector<std::vector<int32_t>> per_box(frame.boxes.size());
+    for (size_t k = 0; k < kept.size(); ++k)
+      if (box_of[kept[k]] >= 0) per_box[box_of[kept[k]]].push_back(static_cast<int32_t>(k));
+    for (size_t b = 0; b < per_box.size(); ++b) {
+      if (static_cast<int>(per_box[b].size()) < config.min_object_points) continue;
+      out.push_back(take(scan, per_box[b], frame.box_class[b], config.max_points, rng));
+      ++st.samples_per_class[frame.box_class[b]];
+    }
+    // Background: clusters made only of background points.
+    const std::vector<uint8_t> ground = mapping::ground_mask(scan, config.ground);
+    for (const mapping::Cluster& c : mapping::cluster_scan(scan, ground, config.clusters)) {
+      bool all_background = static_cast<int>(c.indices.size()) >= config.min_background_points;
+      for (size_t i = 0; all_background && i < c.indices.size(); ++i)
+        all_background = scan.label[c.indices[i]] == kBackground;
+      if (!all_background) {
+        ++st.skipped_clusters;
+        continue;
+      }
+      out.push_back(take(scan, c.indices, kBackground, config.max_points, rng));
+      ++st.samples_per_class[kBackground];
+    }
+    ++st.frames;
+  }
+  return out;
+}
+
+}  // namespace roctomap

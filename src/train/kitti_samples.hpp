@@ -1,0 +1,40 @@
+#pragma once
+// Detector training samples from a KITTI object directory (Sec. IV-B: "we first
+// pre-train ... on the KITTI 3D object challenge ... we convert the KITTI point
+// cloud into rings and down-sample the rings depending on the HDL32's vertical
+// angle interval"):
+//   - objects: the points inside each Car / Pedestrian / Cyclist box;
+//   - background: clusters of the objectness detector (ground removed, adaptive
+//     clustering) whose points are all background, i.e. inside the front
+//     camera's view (KITTI labels cover only that view) and in no box or
+//     ignore region (Van, Truck, Misc, DontCare...).
+#include <string>
+#include <vector>
+
+#include "mapping/clustering.hpp"
+#include "mapping/ground.hpp"
+#include "train/synthetic_objects.hpp"
+
+namespace roctomap {
+
+struct KittiSampleConfig {
+  bool to_hdl32 = true;          // convert the HDL-64E scans to HDL-32E rings first
+  int min_object_points = 10;    // boxes with fewer points are skipped
+  int min_background_points = 10;
+  int max_points = 512;          // per sample (a random subset beyond)
+  mapping::GroundConfig ground;
+  mapping::ClusterConfig clusters;
+};
+
+struct KittiSampleStats {
+  int frames = 0;
+  std::vector<int64_t> samples_per_class = std::vector<int64_t>(4, 0);
+  int64_t skipped_clusters = 0;  // clusters touching objects or ignore regions
+};
+
+// Samples from every frame of TRAINING_DIR (velodyne/, label_2/, calib/).
+// `max_frames` > 0 limits the frames read. Deterministic for a seed.
+std::vector<ObjectSample> kitti_object_samples(const std::string& training_dir, const KittiSampleConfig& config,
+                                               uint64_t seed, int max_frames = 0, KittiSampleStats* stats = nullptr);
+
+}  // namespace roctomap
