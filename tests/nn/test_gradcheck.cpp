@@ -29,6 +29,8 @@
 #include "nn/modules.hpp"
 #include "nn/ops.hpp"
 
+#include "random_tensor.hpp"
+
 using namespace roctomap::nn;
 using gradcheck::Case;
 using gradcheck::leaf;
@@ -37,11 +39,7 @@ namespace {
 
 using Vars = std::vector<Var>;
 
-Tensor randn(const Shape& s, Rng& rng, float sd = 1.0f) {
-  Tensor t = Tensor::empty(s);
-  for (int64_t i = 0; i < t.numel(); ++i) t.at(i) = sd * rng.normal();
-  return t;
-}
+using roctomap::nn::testing::randn;
 
 // Values at least `margin` away from 0 (either sign).
 Tensor away_from_zero(const Shape& s, Rng& rng, float margin) {

@@ -17,17 +17,15 @@
 #include "nn/ops.hpp"
 #include "nn/segment.hpp"
 
+#include "random_tensor.hpp"
+
 using namespace roctomap::nn;
 
 namespace {
 
 // --- helpers and plain references ---
 
-Tensor randn(const Shape& s, Rng& rng, float sd = 1.0f) {
-  Tensor t = Tensor::empty(s);
-  for (int64_t i = 0; i < t.numel(); ++i) t.at(i) = sd * rng.normal();
-  return t;
-}
+using roctomap::nn::testing::randn;
 
 std::vector<double> as_double(const Tensor& t) {
   std::vector<double> v(t.numel());

@@ -14,15 +14,13 @@
 #include "nn/ops.hpp"
 #include "nn/optim.hpp"
 
+#include "random_tensor.hpp"
+
 using namespace roctomap::nn;
 
 namespace {
 
-Tensor randn(const Shape& s, Rng& rng, float sd = 1.0f) {
-  Tensor t = Tensor::empty(s);
-  for (int64_t i = 0; i < t.numel(); ++i) t.at(i) = sd * rng.normal();
-  return t;
-}
+using roctomap::nn::testing::randn;
 
 // --- recording ---
 
