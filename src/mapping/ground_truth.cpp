@@ -39,6 +39,8 @@ struct CellCounts {
   uint8_t dynamic = 0;
 };
 
+uint64_t pack_key(const octomap::OcTreeKey& k) { return uint64_t{k[0]} | uint64_t{k[1]} << 16 | uint64_t{k[2]} << 32; }
+
 int32_t decide(const CellCounts& c, double majority) {
   uint32_t total = 0, best = 0;
   int32_t best_cls = kIgnoreLabel;
@@ -69,23 +71,47 @@ int32_t GroundTruthMap::label_at(const uint16_t key[3]) const {
   return it == index_.end() ? kNoCell : cells_[it->second].label;
 }
 
-Eigen::Vector3d GroundTruthMap::centre(const GroundTruthCell& c) const {
-  octomap::OcTree tree(resolution_);
-  const octomap::point3d p = tree.keyToCoord(octomap::OcTreeKey(c.key[0], c.key[1], c.key[2]));
-  return {p.x(), p.y(), p.z()};
-}
-
 std::vector<int64_t> GroundTruthMap::cells_per_label() const {
   std::vector<int64_t> n(kNumClasses + 1, 0);
   for (const auto& c : cells_) ++n[c.label >= 0 ? c.label : kNumClasses];
   return n;
 }
 
+// Per-cell label counts in first-seen order, so the output does not depend
+// on hashing; shared by the scan and annotation paths.
+class CellAccumulator {
+ public:
+  explicit CellAccumulator(double resolution) : tree_(resolution) {}
+  // The counts of the cell of world point w, or null outside the map's extent.
+  CellCounts* at(const Eigen::Vector3d& w) {
+    octomap::OcTreeKey key;
+    if (!tree_.coordToKeyChecked(w.x(), w.y(), w.z(), key)) return nullptr;
+    auto [it, fresh] = counts_.try_emplace(pack_key(key));
+    if (fresh) order_.push_back(it->first);
+    return &it->second;
+  }
+  GroundTruthMap finish(double majority) const {
+    GroundTruthMap map(tree_.getResolution());
+    for (uint64_t packed : order_) {
+      const CellCounts& c = counts_.at(packed);
+      GroundTruthCell cell{{static_cast<uint16_t>(packed & 0xFFFF), static_cast<uint16_t>((packed >> 16) & 0xFFFF),
+                            static_cast<uint16_t>((packed >> 32) & 0xFFFF)},
+                           decide(c, majority), c.ignore};
+      for (uint32_t v : c.cls) cell.points += v;
+      map.add(cell);
+    }
+    return map;
+  }
+
+ private:
+  octomap::OcTree tree_;
+  std::unordered_map<uint64_t, CellCounts> counts_;
+  std::vector<uint64_t> order_;
+};
+
 GroundTruthMap build_ground_truth(const data::SemanticKittiSequence& day, const GroundTruthConfig& config) {
   if (!day.has_labels()) throw data::DataError(day.dir(), "the sequence has no labels: no ground truth can be built");
-  octomap::OcTree tree(config.resolution);
-  std::unordered_map<uint64_t, CellCounts> counts;
-  std::vector<uint64_t> order;  // first-seen order: the output does not depend on hashing
+  CellAccumulator cells(config.resolution);
   const double max_r2 = config.max_range * config.max_range;
   for (size_t i = 0; i < day.size(); ++i) {
     const data::Scan scan = day.scan(i);
@@ -94,66 +120,34 @@ GroundTruthMap build_ground_truth(const data::SemanticKittiSequence& day, const 
     for (size_t k = 0; k < scan.size(); ++k) {
       const Eigen::Vector3d p = scan.point(k).cast<double>();
       if (p.squaredNorm() > max_r2) continue;
-      const Eigen::Vector3d w = pose * p;
-      octomap::OcTreeKey key;
-      if (!tree.coordToKeyChecked(w.x(), w.y(), w.z(), key)) continue;
-      const uint64_t packed = uint64_t{key[0]} | uint64_t{key[1]} << 16 | uint64_t{key[2]} << 32;
-      auto [it, fresh] = counts.try_emplace(packed);
-      if (fresh) order.push_back(packed);
-      CellCounts& c = it->second;
+      CellCounts* c = cells.at(pose * p);
+      if (c == nullptr) continue;
       const int32_t cls = scan.label[k];
       if (cls < 0) {
-        ++c.ignore;
+        ++c->ignore;
         continue;
       }
-      ++c.cls[cls];
-      c.dynamic |= dynamic_bit(cls, has_semantic, has_semantic ? scan.semantic[k] : 0);
+      ++c->cls[cls];
+      c->dynamic |= dynamic_bit(cls, has_semantic, has_semantic ? scan.semantic[k] : 0);
     }
   }
-  GroundTruthMap map(config.resolution);
-  for (uint64_t packed : order) {
-    const CellCounts& c = counts[packed];
-    GroundTruthCell cell;
-    cell.key[0] = static_cast<uint16_t>(packed & 0xFFFF);
-    cell.key[1] = static_cast<uint16_t>((packed >> 16) & 0xFFFF);
-    cell.key[2] = static_cast<uint16_t>((packed >> 32) & 0xFFFF);
-    cell.label = decide(c, config.majority);
-    cell.points = c.ignore;
-    for (uint32_t v : c.cls) cell.points += v;
-    map.add(cell);
-  }
-  return map;
+  return cells.finish(config.majority);
 }
 
 GroundTruthMap ground_truth_from_annotation(const data::Scan& annotation, const GroundTruthConfig& config) {
   if (annotation.label.size() != annotation.size())
     throw std::invalid_argument("ground_truth_from_annotation: the annotation has no labels");
-  octomap::OcTree tree(config.resolution);
-  std::unordered_map<uint64_t, CellCounts> counts;
-  std::vector<uint64_t> order;
+  CellAccumulator cells(config.resolution);
   for (size_t k = 0; k < annotation.size(); ++k) {
-    const Eigen::Vector3f p = annotation.point(k);
-    octomap::OcTreeKey key;
-    if (!tree.coordToKeyChecked(p.x(), p.y(), p.z(), key)) continue;
-    const uint64_t packed = uint64_t{key[0]} | uint64_t{key[1]} << 16 | uint64_t{key[2]} << 32;
-    auto [it, fresh] = counts.try_emplace(packed);
-    if (fresh) order.push_back(packed);
+    CellCounts* c = cells.at(annotation.point(k).cast<double>());
+    if (c == nullptr) continue;
     const int32_t cls = annotation.label[k];
     if (cls < 0 || cls >= kNumClasses)
-      ++it->second.ignore;
+      ++c->ignore;
     else
-      ++it->second.cls[cls];
+      ++c->cls[cls];
   }
-  GroundTruthMap map(config.resolution);
-  for (uint64_t packed : order) {
-    const CellCounts& c = counts[packed];
-    GroundTruthCell cell{{static_cast<uint16_t>(packed & 0xFFFF), static_cast<uint16_t>((packed >> 16) & 0xFFFF),
-                          static_cast<uint16_t>((packed >> 32) & 0xFFFF)},
-                         decide(c, config.majority), c.ignore};
-    for (uint32_t v : c.cls) cell.points += v;
-    map.add(cell);
-  }
-  return map;
+  return cells.finish(config.majority);
 }
 
 std::string find_annotation(const std::string& sequence_dir) {
@@ -181,9 +175,10 @@ void save_ground_truth(const std::string& path, const GroundTruthMap& map) {
   data::Scan cloud;
   cloud.xyz.reserve(map.cells().size() * 3);
   cloud.label.reserve(map.cells().size());
+  const octomap::OcTree tree(map.resolution());  // key <-> coordinate conversion
   for (const auto& c : map.cells()) {
-    const Eigen::Vector3d p = map.centre(c);
-    cloud.xyz.insert(cloud.xyz.end(), {static_cast<float>(p.x()), static_cast<float>(p.y()), static_cast<float>(p.z())});
+    const octomap::point3d p = tree.keyToCoord(octomap::OcTreeKey(c.key[0], c.key[1], c.key[2]));
+    cloud.xyz.insert(cloud.xyz.end(), {p.x(), p.y(), p.z()});
     cloud.label.push_back(c.label);
   }
   const std::vector<int64_t> per = map.cells_per_label();

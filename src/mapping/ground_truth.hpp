@@ -44,8 +44,6 @@ class GroundTruthMap {
   // has no such cell.
   static constexpr int32_t kNoCell = -2;
   int32_t label_at(const uint16_t key[3]) const;
-  // World coordinates of a cell's centre.
-  Eigen::Vector3d centre(const GroundTruthCell& c) const;
   std::vector<int64_t> cells_per_label() const;  // [background, car, pedestrian, cyclist, ignore]
 
  private:
