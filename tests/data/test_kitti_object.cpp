@@ -18,6 +18,7 @@
 #include "data/kitti_object.hpp"
 #include "train/classes.hpp"
 #include "common/data_testing.hpp"
+#include "common/temp_dir_test.hpp"
 
 namespace fs = std::filesystem;
 using namespace roctomap;
@@ -373,21 +374,13 @@ TEST(KittiObjectConversion, LabelPointsPrecedence) {
 
 // ------------------------------------------------------------------ bad input
 
-class KittiObjectErrors : public ::testing::Test {
+class KittiObjectErrors : public roctomap::testing::TempDirTest {
  protected:
-  void SetUp() override {
-    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-    dir_ = fs::temp_directory_path() / ("roctomap_test_kitti_object_" + std::to_string(::getpid()) + "_" + info->name());
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-  }
-  void TearDown() override { fs::remove_all(dir_); }
   std::string write(const std::string& name, const std::string& text) {
     const std::string p = (dir_ / name).string();
     std::ofstream(p) << text;
     return p;
   }
-  fs::path dir_;
 };
 
 const char* kGoodLabel =

@@ -9,22 +9,15 @@
 #include <limits>
 
 #include "data/velodyne_bin.hpp"
+#include "common/temp_dir_test.hpp"
 
 namespace fs = std::filesystem;
 using namespace roctomap::data;
 
 namespace {
 
-class VelodyneBinTest : public ::testing::Test {
+class VelodyneBinTest : public roctomap::testing::TempDirTest {
  protected:
-  void SetUp() override {
-    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-    dir_ = fs::temp_directory_path() / ("roctomap_test_velodyne_" + std::to_string(::getpid()) + "_" + info->name());
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-  }
-  void TearDown() override { fs::remove_all(dir_); }
-  std::string path(const std::string& name) const { return (dir_ / name).string(); }
 
   // Raw float32 records written as they are, damaged or not.
   void write_floats(const std::string& p, const std::vector<float>& v, size_t extra_bytes = 0) {
@@ -43,7 +36,6 @@ class VelodyneBinTest : public ::testing::Test {
     return "";
   }
 
-  fs::path dir_;
 };
 
 TEST_F(VelodyneBinTest, RoundTripKeepsEveryPointAndReflectance) {

@@ -20,6 +20,7 @@
 #include "nn/optim.hpp"
 #include "nn/rng.hpp"
 #include "nn/weights_io.hpp"
+#include "common/temp_dir_test.hpp"
 
 namespace fs = std::filesystem;
 using namespace roctomap::nn;
@@ -121,15 +122,8 @@ std::vector<hsize_t> file_dims(const std::string& path, const std::string& name)
   return dims;
 }
 
-class WeightsIo : public ::testing::Test {
+class WeightsIo : public roctomap::testing::TempDirTest {
  protected:
-  void SetUp() override {
-    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-    dir_ = fs::temp_directory_path() / ("roctomap_weights_io_" + std::to_string(::getpid()) + "_" + info->name());
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-  }
-  void TearDown() override { fs::remove_all(dir_); }
   std::string file(const std::string& name) const { return (dir_ / name).string(); }
   std::vector<std::string> listing() const {
     std::vector<std::string> names;
@@ -137,7 +131,6 @@ class WeightsIo : public ::testing::Test {
     std::sort(names.begin(), names.end());
     return names;
   }
-  fs::path dir_;
 };
 
 }  // namespace

@@ -12,6 +12,7 @@
 
 #include "train/image.hpp"
 #include "train/plot.hpp"
+#include "common/temp_dir_test.hpp"
 
 namespace fs = std::filesystem;
 using namespace roctomap;
@@ -19,19 +20,11 @@ using namespace roctomap;
 namespace {
 
 // A fresh folder per test, removed afterwards.
-class PlotTest : public ::testing::Test {
+class PlotTest : public roctomap::testing::TempDirTest {
  protected:
-  void SetUp() override {
-    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-    dir_ = fs::temp_directory_path() / ("roctomap_test_plot_" + std::to_string(::getpid()) + "_" + info->name());
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-  }
   void TearDown() override {
-    if (std::getenv("ROCTOMAP_KEEP_PLOTS") == nullptr) fs::remove_all(dir_);
+    if (std::getenv("ROCTOMAP_KEEP_PLOTS") == nullptr) TempDirTest::TearDown();
   }
-  std::string path(const std::string& name) const { return (dir_ / name).string(); }
-  fs::path dir_;
 };
 
 size_t count_color(const Image& img, Rgb c, int x0 = 0, int y0 = 0, int x1 = -1, int y1 = -1) {
