@@ -1,0 +1,73 @@
+#pragma once
+// Single-scan understanding at run time (Sec. III-B): ground removal, adaptive
+// clustering, PointNet on every cluster of the scan at once, and the object
+// feature propagated to the cluster's points (Eq. 4). Points in no cluster
+// (ground, too small or too far to cluster) get the background observation:
+// the zero feature and the probabilities of DetectorConfig, so every observed
+// map cell receives an observation (docs/DESIGN.md, "Background observation").
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "data/types.hpp"
+#include "mapping/clustering.hpp"
+#include "mapping/ground.hpp"
+#include "nn/models/pointnet.hpp"
+#include "nn/params.hpp"
+
+namespace roctomap::mapping {
+
+struct DetectorConfig {
+  GroundConfig ground;
+  ClusterConfig cluster;
+  // Network input per cluster: at most this many points, taken at an even
+  // stride (deterministic); the pooled feature barely changes and a 20,000
+  // point wall costs as much as a car. 0: all points.
+  int max_points_per_cluster = 512;
+  // The background observation's class probabilities: background gets this,
+  // the other classes share the rest evenly.
+  float unclustered_background_prob = 0.97f;
+};
+
+struct DetectorTimings {
+  double ground_ms = 0, cluster_ms = 0, network_ms = 0, total_ms = 0;
+};
+
+struct ScanDetection {
+  std::vector<uint8_t> ground;     // [n] 1 for ground points
+  std::vector<Cluster> clusters;   // S clusters
+  std::vector<int32_t> cluster_of; // [n] cluster index, -1 for points in none
+  // [S + 1, 256] and [S + 1, classes]: row s < S is cluster s, row S the
+  // background observation of every point in no cluster.
+  nn::Tensor features;
+  nn::Tensor probs;
+  DetectorTimings timings;
+
+  int64_t num_clusters() const { return static_cast<int64_t>(clusters.size()); }
+  // The row of `features` / `probs` that point i observes.
+  int32_t row(size_t i) const { return cluster_of[i] >= 0 ? cluster_of[i] : static_cast<int32_t>(clusters.size()); }
+};
+
+class Detector {
+ public:
+  // An untrained network (seeded initialisation): load() or store() fills it.
+  explicit Detector(const DetectorConfig& config = {}, uint64_t seed = 1);
+  // Loads detector weights (architecture checked); nn::WeightsError naming the file.
+  Detector(const std::string& weights_path, const DetectorConfig& config = {});
+
+  void load(const std::string& weights_path);
+  ScanDetection detect(const data::Scan& scan) const;
+
+  const DetectorConfig& config() const { return config_; }
+  const nn::PointNet& model() const { return *model_; }
+  nn::PointNet& model() { return *model_; }
+  nn::ParamStore& store() { return *store_; }
+
+ private:
+  DetectorConfig config_;
+  std::unique_ptr<nn::ParamStore> store_;
+  std::unique_ptr<nn::PointNet> model_;
+};
+
+}  // namespace roctomap::mapping
