@@ -102,6 +102,7 @@ void add_train(CLI::App& app) {
   det->add_flag("!--no-augment", opts->train.random_yaw, "No random yaw rotation of the clusters");
   det->add_flag("!--quiet", opts->train.progress, "No progress bar");
   det->callback([opts] { run_train_detector(*opts); });
+  add_train_fusion(*train);
 }
 
 }  // namespace roctomap::cli

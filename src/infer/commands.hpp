@@ -5,8 +5,14 @@
 
 namespace roctomap::cli {
 
-void add_train(CLI::App& app);
+void add_train(CLI::App& app);            // cmd_train.cpp: train detector, train fusion
+void add_train_fusion(CLI::App& train);   // cmd_train_fusion.cpp
 void add_simulate(CLI::App& app);
 void add_groundtruth(CLI::App& app);
+void add_eval(CLI::App& app);             // cmd_eval.cpp: eval (maps), eval detector
+void add_eval_detector(CLI::App& eval);   // cmd_eval_detector.cpp
+void add_infer(CLI::App& app);            // cmd_infer.cpp
+void add_export(CLI::App& app);           // cmd_export.cpp
+void add_experiment(CLI::App& app);       // cmd_experiment.cpp
 
 }  // namespace roctomap::cli

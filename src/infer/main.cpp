@@ -27,6 +27,10 @@ int main(int argc, char** argv) {
   roctomap::cli::add_train(app);
   roctomap::cli::add_simulate(app);
   roctomap::cli::add_groundtruth(app);
+  roctomap::cli::add_infer(app);
+  roctomap::cli::add_eval(app);
+  roctomap::cli::add_export(app);
+  roctomap::cli::add_experiment(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
