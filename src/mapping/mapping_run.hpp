@@ -1,7 +1,7 @@
 #pragma once
 // Mapping a list of days in order (Sec. IV): every scan through the detector
 // and into one SemanticMap, with per-scan callbacks for the things built on
-// it (exports, the fusion's training data, timings).
+// it (exports, the fusion's training data, timings, a progress bar).
 //
 // Time: a scan's map time is its times.txt entry plus its day's offset, the
 // absolute start time of the day: `start_time` of ROOT/sequences/SS/day.yaml
@@ -34,7 +34,6 @@ double day_time_offset(const std::string& root, const std::string& seq, double p
 struct MapRunConfig {
   int64_t first_frame = 0;  // run frame number of the first scan (to continue a loaded map)
   size_t scan_stride = 1;   // map every k-th scan only
-  bool progress = true;     // a progress bar per day on stderr
   data::ClassMap class_map = data::default_semantickitti_class_map();
 };
 
@@ -45,6 +44,8 @@ struct ScanRecord {
   const ScanDetection& detection;
   const ScanObservations& observations;
   const ScanTimings& timings;
+  double time;    // map time of the scan (with the day's offset)
+  int64_t frame;  // run frame
 };
 
 struct MapRunCallbacks {
