@@ -81,6 +81,7 @@ add_subdirectory(src/data)
 add_subdirectory(src/mapping)
 add_subdirectory(src/sim)
 add_subdirectory(src/train)
+add_subdirectory(src/pipeline)
 add_subdirectory(src/infer)
 
 if(ROCTOMAP_BUILD_TESTS)

@@ -4,3 +4,9 @@
 add_executable(bench_engine ${CMAKE_CURRENT_SOURCE_DIR}/bench_engine.cpp)
 target_link_libraries(bench_engine PRIVATE roctomap_nn)
 set_target_properties(bench_engine PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+
+# Mapping benchmarks: bench_mapping runs one mapping workload per invocation
+# against plain OctoMap in the same process and prints one JSON line.
+add_executable(bench_mapping ${CMAKE_CURRENT_SOURCE_DIR}/bench_mapping.cpp)
+target_link_libraries(bench_mapping PRIVATE roctomap_mapping roctomap_sim OpenMP::OpenMP_CXX)
+set_target_properties(bench_mapping PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})

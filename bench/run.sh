@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # Runs the engine benchmarks (bench_engine) and the same work in PyTorch
-# (bench/torch_bench.py) on 1 and 2 threads, and prints a Markdown table (or,
-# with --json, one JSON object per row). Builds nothing: build bench_engine
-# first. See bench/README.md.
+# (bench/torch_bench.py), and the mapping benchmarks (bench_mapping, whose
+# reference is plain OctoMap / PCL in the same process), on 1 and 2 threads,
+# and prints Markdown tables (or, with --json, one JSON object per row).
+# Builds nothing: build bench_engine and bench_mapping first. See bench/README.md.
 #
 #   bench/run.sh [--build-dir DIR] [--json] [--threads "1 2"] [--rows "ROW ..."]
 set -euo pipefail
@@ -11,12 +12,12 @@ here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 build_dir=build
 json=0
 threads="1 2"
-all_rows="pointnet_train_step pointnet_infer_scan lstm_train_step lstm_infer_cells"
+all_rows="pointnet_train_step pointnet_infer_scan lstm_train_step lstm_infer_cells map_insert_scan map_scan_end_to_end"
 rows="$all_rows"
 python=/usr/bin/python3  # Debian's python3-torch is installed for the system interpreter
 
 usage() {
-  sed -n '2,7p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'
+  sed -n '2,8p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'
   exit "${1:-0}"
 }
 
@@ -33,13 +34,28 @@ while [[ $# -gt 0 ]]; do
   esac
 done
 
+engine_rows=""
+mapping_rows=""
+for row in $rows; do
+  case "$row" in
+    map_*) mapping_rows="$mapping_rows $row" ;;
+    *) engine_rows="$engine_rows $row" ;;
+  esac
+done
+
 bench="$build_dir/bench/bench_engine"
-if [[ ! -x "$bench" ]]; then
+bench_mapping="$build_dir/bench/bench_mapping"
+if [[ -n "$mapping_rows" && ! -x "$bench_mapping" ]]; then
+  echo "run.sh: $bench_mapping not found. Build it first:" >&2
+  echo "  cmake -S . -B $build_dir -DCMAKE_BUILD_TYPE=Release && cmake --build $build_dir --target bench_mapping" >&2
+  exit 1
+fi
+if [[ -n "$engine_rows" && ! -x "$bench" ]]; then
   echo "run.sh: $bench not found. Build it first:" >&2
   echo "  cmake -S . -B $build_dir -DCMAKE_BUILD_TYPE=Release && cmake --build $build_dir --target bench_engine" >&2
   exit 1
 fi
-if ! "$python" -c 'import torch' 2>/dev/null; then
+if [[ -n "$engine_rows" ]] && ! "$python" -c 'import torch' 2>/dev/null; then
   echo "run.sh: $python cannot import torch (install python3-torch)" >&2
   exit 1
 fi
@@ -49,7 +65,7 @@ fi
 openblas_dir=/usr/lib/x86_64-linux-gnu/openblas-openmp
 jemalloc=/usr/lib/x86_64-linux-gnu/libjemalloc.so.2
 malloc_conf="oversize_threshold:0,dirty_decay_ms:-1,muzzy_decay_ms:-1"
-for f in "$openblas_dir/libblas.so.3" "$jemalloc"; do
+for f in ${engine_rows:+"$openblas_dir/libblas.so.3" "$jemalloc"}; do
   [[ -e "$f" ]] || { echo "run.sh: $f missing (apt-get install libopenblas0-openmp libjemalloc2)" >&2; exit 1; }
 done
 
@@ -70,21 +86,61 @@ run_ours() {  # THREADS ROW
 results="$(mktemp -d)"
 trap 'rm -rf "$results"' EXIT
 
+touch "$results/ours.jsonl" "$results/reference.jsonl" "$results/mapping.jsonl"
 for t in $threads; do
-  for row in sgemm_1024 $rows; do
+  for row in ${engine_rows:+sgemm_1024 $engine_rows}; do
     echo "run.sh: $row, $t thread(s) ..." >&2
     run_ours "$t" "$row" >>"$results/ours.jsonl"
     run_reference "$t" "$row" >>"$results/reference.jsonl"
   done
+  # Mapping rows: one process each, the reference (plain OctoMap, PCL) inside it.
+  for row in $mapping_rows; do
+    echo "run.sh: $row, $t thread(s) ..." >&2
+    OMP_NUM_THREADS="$t" "$bench_mapping" --row "$row" --threads "$t" >>"$results/mapping.jsonl"
+  done
 done
 
-"$python" - "$results/ours.jsonl" "$results/reference.jsonl" "$json" <<'EOF'
+"$python" - "$results/ours.jsonl" "$results/reference.jsonl" "$json" "$results/mapping.jsonl" <<'EOF'
 import json
 import sys
 
 ours = [json.loads(l) for l in open(sys.argv[1]) if l.strip()]
 ref = [json.loads(l) for l in open(sys.argv[2]) if l.strip()]
 as_json = sys.argv[3] == "1"
+mapping = [json.loads(l) for l in open(sys.argv[4]) if l.strip()]
+
+
+def print_mapping():
+    """The mapping rows: ours against plain OctoMap (map_insert_scan) or PCL's
+    clustering (map_scan_end_to_end), both measured in the same process."""
+    if not mapping:
+        return
+    if as_json:
+        for r in mapping:
+            print(json.dumps(r))
+        return
+    print()
+    print("Mapping (reference in the same process: plain OctoMap insertPointCloud, or PCL's clustering):")
+    print()
+    print("| work | threads | ours ms | reference ms | ratio (ours/reference) | details |")
+    print("|---|---:|---:|---:|---:|---|")
+    for r in mapping:
+        if r["bench"] == "map_insert_scan":
+            details = (f"ray casting {r['raycast_ms']:.1f} ms, updates {r['update_ms']:.1f} ms; with 300 s retention "
+                       f"{r['ms_retention_300s']:.1f} ms; identical tree: {r['identical']}; "
+                       f"{r['tree_bytes_per_leaf']:.1f} B per leaf (tree), {r['ours_bytes_per_leaf']:.1f} with retention")
+            print(f"| map_insert_scan | {r['threads']} | {r['ms']:.1f} | {r['reference_ms']:.1f} | {r['ratio']:.2f} | {details} |")
+        elif r["bench"] == "map_scan_end_to_end":
+            details = (f"ground {r['ground_ms']:.1f}, clustering {r['cluster_ms']:.1f}, network {r['network_ms']:.1f}, "
+                       f"transform {r['transform_ms']:.1f}, insertion {r['insert_ms']:.1f}, pooling {r['pooling_ms']:.1f}, "
+                       f"fusion {r['fusion_ms']:.1f} ms; {r['clusters']:.0f} clusters (PCL {r['reference_clusters']:.0f})")
+            print(f"| map_scan_end_to_end (reference: clustering only) | {r['threads']} | {r['ms']:.1f} | "
+                  f"{r['reference_ms']:.1f} | {r['cluster_ratio']:.2f} (clustering) | {details} |")
+
+
+if not ours:
+    print_mapping()
+    sys.exit(0)
 key = lambda r: (r["bench"], r["threads"])
 O = {key(r): r for r in ours}
 R = {key(r): r for r in ref}
@@ -135,6 +191,7 @@ for t in threads:
 if as_json:
     for row in rows:
         print(json.dumps(row))
+    print_mapping()
     sys.exit(0)
 
 print("| work | threads | ours ms | PyTorch ms | speedup (PyTorch/ours) | ours peak RSS MiB | PyTorch peak RSS MiB |")
@@ -170,4 +227,6 @@ for row in heavy:
 print()
 for t in threads:
     print(f"Reference ({t} thread{'s' if t > 1 else ''}): {config(t)}")
+
+print_mapping()
 EOF

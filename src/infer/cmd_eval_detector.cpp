@@ -1,8 +1,105 @@
-// Placeholder registration until the command lands; it adds nothing.
+// roctomap eval detector: the single-scan detector as a cluster classifier,
+// on KITTI object frames or on labelled mapping days.
+#include <spdlog/spdlog.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <memory>
+
+#include "data/day_list.hpp"
+#include "data/semantickitti.hpp"
 #include "infer/commands.hpp"
+#include "mapping/detector.hpp"
+#include "train/detector_eval.hpp"
 
 namespace roctomap::cli {
+namespace {
 
-void add_eval_detector(CLI::App& eval) { (void)eval; }
+struct EvalDetectorOptions {
+  std::string model;
+  std::string kitti;
+  int kitti_frames = 0;
+  std::string data;
+  std::string days = "all";
+  MappingSampleConfig mapping = [] {
+    MappingSampleConfig c;
+    c.scan_stride = 1;  // every scan: evaluation is not trimmed for speed
+    return c;
+  }();
+  std::string json;
+};
+
+void run_eval_detector(const EvalDetectorOptions& o) {
+  const mapping::Detector detector(o.model);
+  ClusterEval ev;
+  std::string source;
+  nlohmann::json timings;
+  if (!o.kitti.empty()) {
+    KittiSampleStats st;
+    ev = evaluate_detector_on_kitti(detector, o.kitti, o.kitti_frames, &st);
+    source = "KITTI " + o.kitti + " (" + std::to_string(st.frames) + " frames, HDL-32E rings)";
+  } else {
+    const std::vector<std::string> days = data::parse_day_list(o.days, data::list_sequences(o.data));
+    MappingSampleStats st;
+    ev = evaluate_detector_on_days(detector, o.data, days, o.mapping, &st);
+    source = o.data + " days " + o.days + " (" + std::to_string(st.scans) + " scans, " +
+             std::to_string(st.clusters) + " clusters; skipped " + std::to_string(st.skipped_no_majority) +
+             " without majority, " + std::to_string(st.skipped_unlabelled) + " unlabelled)";
+    if (st.scans > 0) {
+      const double n = static_cast<double>(st.scans);
+      timings = {{"scans", st.scans},
+                 {"points_per_scan", st.points / n},
+                 {"ground_ms", st.timings.ground_ms / n},
+                 {"cluster_ms", st.timings.cluster_ms / n},
+                 {"network_ms", st.timings.network_ms / n},
+                 {"total_ms", st.timings.total_ms / n}};
+      std::printf("detector time per scan (%.0f points, mean of %lld scans): ground %.1f ms, clustering %.1f ms, "
+                  "network %.1f ms, total %.1f ms\n",
+                  st.points / n, static_cast<long long>(st.scans), st.timings.ground_ms / n,
+                  st.timings.cluster_ms / n, st.timings.network_ms / n, st.timings.total_ms / n);
+    }
+  }
+  std::printf("detector %s on %s\n\n%s", o.model.c_str(), source.c_str(), detector_eval_table(ev).c_str());
+  if (!o.json.empty()) {
+    nlohmann::json j = detector_eval_json(ev);
+    j["model"] = o.model;
+    j["source"] = source;
+    if (!timings.is_null()) j["timings_ms_per_scan"] = timings;
+    const std::filesystem::path parent = std::filesystem::path(o.json).parent_path();
+    if (!parent.empty()) std::filesystem::create_directories(parent);
+    std::ofstream out(o.json);
+    out << j.dump(2) << '\n';
+    if (!out) throw std::runtime_error(o.json + ": cannot write");
+    spdlog::info("wrote {}", o.json);
+  }
+}
+
+}  // namespace
+
+void add_eval_detector(CLI::App& eval) {
+  auto opts = std::make_shared<EvalDetectorOptions>();
+  CLI::App* det = eval.add_subcommand(
+      "detector",
+      "Score the single-scan detector as a cluster classifier: on KITTI object frames (--kitti: the\n"
+      "objects of the label boxes and the background clusters in the camera's view) or on labelled\n"
+      "mapping days (--data, --days: the detector's own clusters, each labelled by the majority of\n"
+      "its points). Prints per-class precision and recall and the confusion matrix");
+  det->add_option("--model", opts->model, "Detector weights (detector.h5)")->required()->check(CLI::ExistingFile);
+  CLI::Option* kitti = det->add_option("--kitti", opts->kitti, "KITTI object training directory (velodyne/, label_2/, calib/)")
+                           ->check(CLI::ExistingDirectory);
+  det->add_option("--kitti-frames", opts->kitti_frames, "Use only the first N KITTI frames (0: all)")
+      ->capture_default_str()->check(CLI::NonNegativeNumber)->needs(kitti);
+  CLI::Option* data = det->add_option("--data", opts->data, "Dataset in the SemanticKITTI layout (labelled days)")
+                          ->check(CLI::ExistingDirectory)->excludes(kitti);
+  det->add_option("--days", opts->days, "Days (sequences) of --data: 08-14, 01,03, all")->capture_default_str()->needs(data);
+  det->add_option("--scan-stride", opts->mapping.scan_stride, "Use every K-th scan of a day")
+      ->capture_default_str()->check(CLI::PositiveNumber)->needs(data);
+  det->add_option("--json", opts->json, "Also write the scores as JSON to this file");
+  det->callback([opts, kitti, data] {
+    if (kitti->count() == 0 && data->count() == 0) throw CLI::RequiredError("--kitti or --data");
+    run_eval_detector(*opts);
+  });
+}
 
 }  // namespace roctomap::cli

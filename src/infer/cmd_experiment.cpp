@@ -1,8 +1,83 @@
-// Placeholder registration until the command lands; it adds nothing.
+// roctomap experiment ...: the paper's experiment end to end (the README's main job).
+#include <spdlog/spdlog.h>
+
+#include <memory>
+
 #include "infer/commands.hpp"
+#include "pipeline/experiment.hpp"
 
 namespace roctomap::cli {
+namespace {
 
-void add_experiment(CLI::App& app) { (void)app; }
+struct ExperimentOptions {
+  std::string preset = "small", out, data, kitti, train_days = "01-07", test_days = "08-14", mntd = "1d";
+  uint64_t seed = 1;
+  int days = 14, scans_per_day = 0, azimuth_steps = 0, fusion_epochs = -1, detector_epochs = -1,
+      finetune_epochs = -1, per_class = -1;
+  size_t test_stride = 1;
+  bool progress = true;
+};
+
+void run(const ExperimentOptions& o) {
+  pipeline::ExperimentConfig c = pipeline::experiment_preset(o.preset);
+  c.out_dir = o.out;
+  c.data_root = o.data;
+  c.kitti_dir = o.kitti;
+  c.train_days = o.train_days;
+  c.test_days = o.test_days;
+  c.mntd = o.mntd;
+  c.seed = o.seed;
+  c.pretrain.seed = c.finetune.seed = o.seed;
+  c.sim_days = o.days;
+  c.sim_scans_per_day = o.scans_per_day;
+  c.sim_azimuth_steps = o.azimuth_steps;
+  c.test_scan_stride = o.test_stride;
+  if (o.fusion_epochs > 0) c.fusion.epochs = o.fusion_epochs;
+  if (o.detector_epochs > 0) c.pretrain.epochs = o.detector_epochs;
+  if (o.finetune_epochs > 0) c.finetune.epochs = o.finetune_epochs;
+  if (o.per_class > 0) c.pretrain_per_class = o.per_class;
+  c.progress = o.progress;
+  const std::vector<pipeline::StageTime> times = pipeline::run_experiment(c);
+  double total = 0;
+  for (const auto& t : times) {
+    spdlog::info("  {:<22} {:8.1f} s{}", t.stage, t.seconds, t.reused ? "  (reused)" : "");
+    if (!t.reused) total += t.seconds;
+  }
+  spdlog::info("experiment done in {:.1f} s: {}/report.md, report.json, mntd.png", total, o.out);
+}
+
+}  // namespace
+
+void add_experiment(CLI::App& app) {
+  auto o = std::make_shared<ExperimentOptions>();
+  CLI::App* cmd = app.add_subcommand(
+      "experiment",
+      "The paper's experiment end to end: simulate the parking lot (unless --data) -> pretrain the\n"
+      "detector (KITTI if --kitti, else simulated objects) -> fine-tune it on the training days ->\n"
+      "train the Nap-LSTM on the training days -> map the test days with Nap-LSTM, LSTM without\n"
+      "napping and the Bayesian update (and the MNTD sweep) -> evaluate -> OUT/report.md (Table I),\n"
+      "report.json, mntd.png, bird's-eye views. Stages already done with the same inputs are reused.");
+  cmd->add_option("--out", o->out, "Output folder")->required();
+  cmd->add_option("--preset", o->preset, "small (minutes) or paper")->capture_default_str()
+      ->check(CLI::IsMember({"small", "paper"}));
+  cmd->add_option("--data", o->data, "A SemanticKITTI-layout dataset instead of the simulated one")
+      ->check(CLI::ExistingDirectory);
+  cmd->add_option("--kitti", o->kitti, "KITTI object training folder for pretraining")->check(CLI::ExistingDirectory);
+  cmd->add_option("--train-days", o->train_days, "Training days")->capture_default_str();
+  cmd->add_option("--test-days", o->test_days, "Test days")->capture_default_str();
+  cmd->add_option("--mntd", o->mntd, "Nap-LSTM MNTD at test time")->capture_default_str();
+  cmd->add_option("--seed", o->seed, "Seed of the simulation and the training")->capture_default_str();
+  cmd->add_option("--days", o->days, "Simulated days")->capture_default_str()->check(CLI::Range(2, 365));
+  cmd->add_option("--scans-per-day", o->scans_per_day, "Simulated scans per day (0: the preset's)");
+  cmd->add_option("--azimuth-steps", o->azimuth_steps, "Simulated azimuth steps per turn (0: the preset's)");
+  cmd->add_option("--fusion-epochs", o->fusion_epochs, "Nap-LSTM epochs (default: the preset's)");
+  cmd->add_option("--detector-epochs", o->detector_epochs, "Detector pretraining epochs (default 20)");
+  cmd->add_option("--finetune-epochs", o->finetune_epochs, "Detector fine-tuning epochs (default 10)");
+  cmd->add_option("--per-class", o->per_class, "Simulated pretraining clusters per class (default: the preset's)");
+  cmd->add_option("--test-stride", o->test_stride, "Map every k-th test scan")->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  cmd->add_flag("!--quiet", o->progress, "No progress bars");
+  cmd->callback([o] { run(*o); });
+}
 
 }  // namespace roctomap::cli

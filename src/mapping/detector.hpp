@@ -59,6 +59,16 @@ class Detector {
   void load(const std::string& weights_path);
   ScanDetection detect(const data::Scan& scan) const;
 
+  // The steps of detect() before the network: ground removal and clustering
+  // of the finite non-ground points (non-finite points are in no cluster and
+  // not ground). Fills ground, clusters, cluster_of and the two timings; no
+  // features or probabilities. Training samples come from here too, so they
+  // are exactly the clusters the detector sees at run time.
+  static ScanDetection segment(const data::Scan& scan, const DetectorConfig& config);
+  // The points of a cluster that the network sees: all of them, or
+  // max_points taken at an even stride (indices[floor(k * n / max_points)]).
+  static std::vector<int32_t> network_points(const Cluster& cluster, int max_points);
+
   const DetectorConfig& config() const { return config_; }
   const nn::PointNet& model() const { return *model_; }
   nn::PointNet& model() { return *model_; }

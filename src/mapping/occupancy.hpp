@@ -28,6 +28,10 @@ struct OccupancyConfig {
   double prob_hit = 0.7, prob_miss = 0.4;
   double clamp_min = 0.1192, clamp_max = 0.971;
   double retention_s = 300.0;  // seconds; 0: plain OctoMap behaviour
+  // A scan is marked in a dense bit grid of 16^3-cell blocks around its rays
+  // (occupancy.cpp); a scan that needs more blocks than this takes the general,
+  // slower path (same result).
+  size_t max_grid_blocks = 32768;  // 1 KiB each
 };
 
 // What one scan did to the map.
@@ -45,6 +49,9 @@ struct ScanInsertion {
 class OccupancyMap {
  public:
   explicit OccupancyMap(const OccupancyConfig& config = {});
+  ~OccupancyMap();
+  OccupancyMap(OccupancyMap&&) noexcept;
+  OccupancyMap& operator=(OccupancyMap&&) noexcept;
 
   // Inserts one scan: points_world [n, 3] in the world frame, the sensor origin
   // in the world frame, the scan's time (for retention). Non-finite points are
@@ -75,9 +82,15 @@ class OccupancyMap {
   }
 
  private:
+  struct Retention;  // last-occupied times by 16^3-cell block
+  struct Workspace;  // the scan grid and the per-thread tree updaters
+  void insert_general(const float* points_world, size_t n, const Eigen::Vector3d& origin, double time,
+                      ScanInsertion* out);
+
   OccupancyConfig config_;
   std::unique_ptr<octomap::OcTree> tree_;
-  std::unordered_map<uint64_t, double> last_occupied_;
+  std::unique_ptr<Retention> retention_;
+  std::unique_ptr<Workspace> work_;
 };
 
 }  // namespace roctomap::mapping

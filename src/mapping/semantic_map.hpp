@@ -82,6 +82,12 @@ class SemanticMap {
   const ScanObservations& integrate(const data::Scan& scan, const data::Pose& pose, const ScanDetection& detection,
                                     double time, int64_t frame, ScanTimings* timings = nullptr);
 
+  // Fuses observations made by another map (its integrate() result) without
+  // touching this map's occupancy: several fusion strategies or MNTDs over one
+  // run share the detection, occupancy and pooling (the experiment's methods).
+  // Returns the milliseconds spent.
+  double fuse(const ScanObservations& observations);
+
   const SemanticMapConfig& config() const { return config_; }
   const OccupancyMap& occupancy() const { return occupancy_; }
   size_t num_cells() const;  // cells with a payload
@@ -90,8 +96,13 @@ class SemanticMap {
   // that day (last_time >= the day's start) with the prediction of their last
   // observation; the evaluator compares those with the day's ground truth.
   std::vector<CellView> cells() const;
-  // Bytes: tree, payload store, indices; and per cell with a payload.
+  // A cell's fusion state, h and c [layers][hidden] each; false (h, c
+  // untouched) when the cell has no payload or the map keeps no state (bayes).
+  bool cell_state(const octomap::OcTreeKey& key, std::vector<float>* h, std::vector<float>* c) const;
+  // Bytes: tree, payload store, indices, batch buffers; and the payload of
+  // one cell (state, probs, times, count, key; without the key index).
   size_t memory_bytes() const;
+  size_t payload_bytes_per_cell() const;
 
   // The whole map (occupancy, payload, times, config) in one HDF5 file, atomic.
   // load() refuses with data::DataError naming the file a truncated or foreign

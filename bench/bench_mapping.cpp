@@ -1,0 +1,246 @@
+// bench_mapping: one mapping workload per invocation, one JSON line on stdout.
+//
+//   bench_mapping --row NAME --threads T [--scans S]
+//
+// Rows (bench/README.md describes each):
+//   map_insert_scan  OccupancyMap::insert against plain OctoMap
+//                    (OcTree::insertPointCloud(cloud, origin, 60 m, false,
+//                    false)) on the same S consecutive scans of a simulated
+//                    paper-preset day (HDL-32E, 2,170 azimuth steps), each
+//                    side into its own map from empty. reference_ms is plain
+//                    OctoMap; ratio = ms / reference_ms.
+//   map_scan_end_to_end  One scan through the whole mapper, as mapping runs
+//                    do it: Detector::detect (ground removal, clustering, the
+//                    untrained PointNet) then SemanticMap::integrate
+//                    (transform, occupancy insertion with 300 s retention,
+//                    pooling per cell, Nap-LSTM fusion with an untrained
+//                    LSTM), on S consecutive paper-preset scans into one map.
+//                    ms per stage and total; reference_ms is PCL's clustering
+//                    (cluster_reference) against our cluster_ms.
+//
+// Medians over the S scans (default 20). The scans are simulated first and
+// not timed.
+#include <omp.h>
+#include <sys/resource.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <string>
+#include <vector>
+
+#include "mapping/clustering.hpp"
+#include "mapping/detector.hpp"
+#include "mapping/occupancy.hpp"
+#include "mapping/semantic_map.hpp"
+#include "nn/models/fusion_lstm.hpp"
+#include "nn/rng.hpp"
+#include "sim/hdl32_sensor.hpp"
+#include "sim/parking_lot.hpp"
+#include "sim/simulate.hpp"
+
+using namespace roctomap;
+
+namespace {
+
+double peak_rss_mib() {
+  rusage ru{};
+  getrusage(RUSAGE_SELF, &ru);
+  return ru.ru_maxrss / 1024.0;
+}
+
+double median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  const size_t n = v.size();
+  return n == 0 ? 0.0 : n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+double ms_since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+}
+
+struct WorldScan {
+  std::vector<float> xyz;  // [n, 3] world frame
+  Eigen::Vector3d origin;
+  double time;
+  data::Scan sensor;  // the same scan in the sensor frame
+  Eigen::Isometry3d pose;
+};
+
+// The first `count` of the paper preset's 400 scans of day 1 (consecutive
+// scans of one day, as the mapper sees them), in the world frame.
+std::vector<WorldScan> paper_scans(int count) {
+  const sim::SimConfig cfg = sim::preset("paper");
+  const sim::ParkingLot lot(cfg.lot, cfg.seed, 1);
+  const sim::Day day = lot.day(1);
+  const sim::Scene scene(lot.ground(), day.statics);
+  const double every = day.duration() / (cfg.scans_per_day - 1);
+  std::vector<WorldScan> out;
+  std::vector<sim::Primitive> movers;
+  for (int i = 0; i < count; ++i) {
+    const double t = every * i;
+    const Eigen::Isometry3d pose = lot.robot_pose(day, t);
+    movers.clear();
+    sim::movers_at(day, t, movers);
+    const sim::LidarScan s = sim::scan_hdl32(scene, movers, pose, cfg.sensor, 7000 + i);
+    WorldScan w;
+    w.origin = pose.translation();
+    w.time = t;
+    w.pose = pose;
+    w.sensor.xyz = s.xyz;
+    w.sensor.time = sim::day_start_time(1) + t;
+    w.sensor.index = i;
+    w.xyz.resize(3 * s.size());
+    for (size_t p = 0; p < s.size(); ++p) {
+      const Eigen::Vector3f q = (pose * Eigen::Vector3d(s.xyz[3 * p], s.xyz[3 * p + 1], s.xyz[3 * p + 2])).cast<float>();
+      std::memcpy(&w.xyz[3 * p], q.data(), 3 * sizeof(float));
+    }
+    out.push_back(std::move(w));
+  }
+  return out;
+}
+
+bool same_tree(const octomap::OcTree& a, const octomap::OcTree& b) {
+  if (a.size() != b.size()) return false;
+  auto i = a.begin_leafs(), j = b.begin_leafs();
+  for (; i != a.end_leafs() && j != b.end_leafs(); ++i, ++j)
+    if (i.getKey() != j.getKey() || i.getDepth() != j.getDepth() || i->getLogOdds() != j->getLogOdds()) return false;
+  return i == a.end_leafs() && j == b.end_leafs();
+}
+
+void map_insert_scan(int threads, int count) {
+  const auto scans = paper_scans(count);
+  mapping::OccupancyConfig cfg;
+  cfg.retention_s = 0.0;  // the same work as plain OctoMap
+  mapping::OccupancyConfig cfg_ret = cfg;
+  cfg_ret.retention_s = 300.0;
+  mapping::OccupancyMap ours(cfg), ours_ret(cfg_ret);
+  octomap::OcTree ref(cfg.resolution);
+  ref.setProbHit(cfg.prob_hit);
+  ref.setProbMiss(cfg.prob_miss);
+  ref.setClampingThresMin(cfg.clamp_min);
+  ref.setClampingThresMax(cfg.clamp_max);
+
+  std::vector<double> ms, ms_ret, ref_ms, raycast, update;
+  double points = 0;
+  for (const auto& s : scans) {
+    const size_t n = s.xyz.size() / 3;
+    points += double(n) / scans.size();
+    octomap::Pointcloud cloud;
+    cloud.reserve(n);
+    for (size_t p = 0; p < n; ++p) cloud.push_back(s.xyz[3 * p], s.xyz[3 * p + 1], s.xyz[3 * p + 2]);
+    const octomap::point3d o(float(s.origin.x()), float(s.origin.y()), float(s.origin.z()));
+
+    auto t0 = std::chrono::steady_clock::now();
+    ref.insertPointCloud(cloud, o, cfg.max_range, false, false);
+    ref_ms.push_back(ms_since(t0));
+    // insertPointCloud (compiled with OpenMP here) sets the thread count to
+    // its own; put ours back.
+    omp_set_num_threads(threads);
+
+    mapping::ScanInsertion ins;
+    t0 = std::chrono::steady_clock::now();
+    ours.insert(s.xyz.data(), n, s.origin, s.time, &ins);
+    ms.push_back(ms_since(t0));
+    raycast.push_back(ins.raycast_ms);
+    update.push_back(ins.update_ms);
+
+    t0 = std::chrono::steady_clock::now();
+    ours_ret.insert(s.xyz.data(), n, s.origin, s.time, &ins);
+    ms_ret.push_back(ms_since(t0));
+  }
+  const size_t leaves = ref.getNumLeafNodes();
+  const double rss = peak_rss_mib();
+  std::printf(
+      "{\"bench\": \"map_insert_scan\", \"side\": \"ours\", \"threads\": %d, \"omp_threads\": %d, \"scans\": %d, "
+      "\"points_per_scan\": %.0f, \"ms\": %.3f, \"reference_ms\": %.3f, \"ratio\": %.3f, "
+      "\"raycast_ms\": %.3f, \"update_ms\": %.3f, \"ms_retention_300s\": %.3f, \"identical\": %s, "
+      "\"leaves\": %zu, \"tree_bytes_per_leaf\": %.1f, \"ours_bytes_per_leaf\": %.1f, \"peak_rss_mib\": %.1f}\n",
+      threads, omp_get_max_threads(), count, points, median(ms), median(ref_ms), median(ms) / median(ref_ms),
+      median(raycast), median(update), median(ms_ret), same_tree(ours.tree(), ref) ? "true" : "false", leaves,
+      double(ref.memoryUsage()) / double(leaves), double(ours_ret.memory_bytes()) / double(leaves), rss);
+}
+
+void map_scan_end_to_end(int threads, int count) {
+  const auto scans = paper_scans(count);
+  const mapping::Detector detector(mapping::DetectorConfig{}, 1);  // untrained weights: the timing is the same
+  nn::ParamStore store;
+  nn::FusionLstm lstm(store);
+  nn::Rng rng(2);
+  lstm.init(rng);
+  mapping::SemanticMapConfig cfg;  // nap fusion, 300 s retention
+  mapping::SemanticMap map(cfg, &lstm);
+  std::vector<double> ground, cluster, network, transform, insert, pooling, fusion, total, pcl;
+  double clusters = 0, pcl_clusters = 0;
+  for (const auto& s : scans) {
+    const auto t0 = std::chrono::steady_clock::now();
+    const mapping::ScanDetection det = detector.detect(s.sensor);
+    mapping::ScanTimings tm;
+    map.integrate(s.sensor, s.pose, det, s.sensor.time, s.sensor.index, &tm);
+    total.push_back(ms_since(t0));
+    ground.push_back(det.timings.ground_ms);
+    cluster.push_back(det.timings.cluster_ms);
+    network.push_back(det.timings.network_ms);
+    transform.push_back(tm.transform_ms);
+    insert.push_back(tm.insert_ms);
+    pooling.push_back(tm.pooling_ms);
+    fusion.push_back(tm.fusion_ms);
+    clusters += double(det.clusters.size()) / scans.size();
+    // PCL's clustering of the same non-ground points (not part of the total).
+    std::vector<uint8_t> skip = det.ground;
+    for (size_t i = 0; i < s.sensor.xyz.size() / 3; ++i)
+      if (!std::isfinite(s.sensor.xyz[3 * i]) || !std::isfinite(s.sensor.xyz[3 * i + 1]) ||
+          !std::isfinite(s.sensor.xyz[3 * i + 2]))
+        skip[i] = 1;
+    const auto t1 = std::chrono::steady_clock::now();
+    const auto ref = mapping::cluster_reference(s.sensor, skip, detector.config().cluster);
+    pcl.push_back(ms_since(t1));
+    pcl_clusters += double(ref.size()) / scans.size();
+  }
+  const double rss = peak_rss_mib();
+  std::printf(
+      "{\"bench\": \"map_scan_end_to_end\", \"side\": \"ours\", \"threads\": %d, \"omp_threads\": %d, \"scans\": %d, "
+      "\"ms\": %.3f, \"ground_ms\": %.3f, \"cluster_ms\": %.3f, \"network_ms\": %.3f, \"transform_ms\": %.3f, "
+      "\"insert_ms\": %.3f, \"pooling_ms\": %.3f, \"fusion_ms\": %.3f, \"clusters\": %.1f, "
+      "\"reference_ms\": %.3f, \"reference_clusters\": %.1f, \"cluster_ratio\": %.3f, \"cells\": %zu, "
+      "\"map_bytes\": %zu, \"peak_rss_mib\": %.1f}\n",
+      threads, omp_get_max_threads(), count, median(total), median(ground), median(cluster), median(network),
+      median(transform), median(insert), median(pooling), median(fusion), clusters, median(pcl), pcl_clusters,
+      median(cluster) / median(pcl), map.num_cells(), map.memory_bytes(), rss);
+}
+
+[[noreturn]] void usage(const char* msg) {
+  if (msg) std::fprintf(stderr, "bench_mapping: %s\n", msg);
+  std::fprintf(stderr, "usage: bench_mapping --row map_insert_scan|map_scan_end_to_end --threads T [--scans S]\n");
+  std::exit(2);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::string row;
+  int threads = 1, scans = 20;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    auto value = [&]() -> std::string {
+      if (i + 1 >= argc) usage(("missing value for " + a).c_str());
+      return argv[++i];
+    };
+    if (a == "--row") row = value();
+    else if (a == "--threads") threads = std::stoi(value());
+    else if (a == "--scans") scans = std::stoi(value());
+    else if (a == "-h" || a == "--help") usage(nullptr);
+    else usage(("unknown argument " + a).c_str());
+  }
+  if (threads < 1 || scans < 1) usage("--threads and --scans must be >= 1");
+  omp_set_num_threads(threads);
+  if (row == "map_insert_scan")
+    map_insert_scan(threads, scans);
+  else if (row == "map_scan_end_to_end")
+    map_scan_end_to_end(threads, scans);
+  else
+    usage(row.empty() ? "--row is required" : ("unknown row " + row).c_str());
+  return 0;
+}

@@ -1,0 +1,161 @@
+#include "pipeline/infer_run.hpp"
+
+#include <spdlog/spdlog.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <memory>
+#include <stdexcept>
+
+#include "mapping/map_export.hpp"
+#include "mapping/mapping_run.hpp"
+#include "nn/atomic_file.hpp"
+#include "train/image.hpp"
+#include "train/progress.hpp"
+
+namespace roctomap::pipeline {
+namespace fs = std::filesystem;
+namespace {
+
+double median(std::vector<double> v) {
+  if (v.empty()) return 0;
+  std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
+  return v[v.size() / 2];
+}
+
+// The cells observed during the day (last observation at or after its start).
+std::vector<mapping::CellView> day_cells(const mapping::SemanticMap& map, double day_start) {
+  std::vector<mapping::CellView> cells = map.cells();
+  std::erase_if(cells, [&](const mapping::CellView& c) { return c.last_time < day_start; });
+  return cells;
+}
+
+// Cells of a follower map take the first map's occupancy (followers keep no tree).
+void take_occupancy(std::vector<mapping::CellView>& cells, const mapping::SemanticMap& first) {
+  const octomap::OcTree& tree = first.occupancy().tree();
+  for (mapping::CellView& c : cells) {
+    const octomap::OcTreeNode* n = tree.search(c.key);
+    c.occupancy = n ? static_cast<float>(n->getOccupancy()) : 0.0f;
+  }
+}
+
+}  // namespace
+
+InferSummary run_infer(const InferConfig& config, const mapping::Detector& detector, const nn::FusionLstm* lstm,
+                       const std::vector<MapOutput>& outputs) {
+  if (outputs.empty()) throw std::invalid_argument("run_infer: no map to build");
+  std::vector<std::unique_ptr<mapping::SemanticMap>> maps;
+  for (size_t m = 0; m < outputs.size(); ++m) {
+    const MapOutput& out = outputs[m];
+    if (out.config.fusion != mapping::FusionType::kBayes && lstm == nullptr) {
+      throw std::invalid_argument("map '" + out.name + "': " + mapping::fusion_type_name(out.config.fusion) +
+                                  " fusion needs fusion weights (an LSTM)");
+    }
+    std::error_code ec;
+    fs::create_directories(fs::path(out.out_dir) / "days", ec);
+    if (ec) throw std::runtime_error(out.out_dir + ": cannot create the output folder: " + ec.message());
+    if (m == 0 && !config.load_map.empty()) {
+      maps.push_back(mapping::SemanticMap::load(config.load_map, lstm));
+      spdlog::info("continuing the map {} ({} cells)", config.load_map, maps.back()->num_cells());
+    } else {
+      maps.push_back(std::make_unique<mapping::SemanticMap>(out.config, lstm));
+    }
+  }
+  mapping::SemanticMap& first = *maps[0];
+  const double resolution = first.config().occupancy.resolution;
+
+  mapping::MapRunConfig run;
+  run.scan_stride = config.scan_stride;
+  for (const mapping::CellView& c : first.cells()) run.first_frame = std::max(run.first_frame, c.last_frame + 1);
+
+  std::string timing =
+      "day,scan,frame,points,clusters,ground_ms,cluster_ms,network_ms,transform_ms,insert_ms,pooling_ms,"
+      "fusion_ms,total_ms,observed_cells,map_cells\n";
+  std::vector<double> ground, cluster, network, insert, pooling, fusion, total;
+  InferSummary summary;
+  summary.day_cells.resize(maps.size());
+  std::unique_ptr<ProgressBar> bar;
+  const auto started = std::chrono::steady_clock::now();
+
+  mapping::MapRunCallbacks cb;
+  cb.day_start = [&](const mapping::DayInfo& day) {
+    bar = std::make_unique<ProgressBar>("day " + day.name, static_cast<int64_t>(day.scans),
+                                        config.progress ? stderr : nullptr);
+  };
+  cb.scan = [&](const mapping::ScanRecord& r) {
+    const auto t0 = std::chrono::steady_clock::now();
+    for (size_t m = 1; m < maps.size(); ++m) maps[m]->fuse(r.observations);
+    const double follow_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    const mapping::DetectorTimings& d = r.detection.timings;
+    const mapping::ScanTimings& t = r.timings;
+    const double scan_ms = d.total_ms + t.total_ms;
+    char row[320];
+    std::snprintf(row, sizeof row, "%s,%zu,%lld,%zu,%lld,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%zu,%zu\n",
+                  r.day.name.c_str(), r.index, static_cast<long long>(r.frame), r.scan.size(),
+                  static_cast<long long>(r.detection.num_clusters()), d.ground_ms, d.cluster_ms, d.network_ms,
+                  t.transform_ms, t.insert_ms, t.pooling_ms, t.fusion_ms, scan_ms, r.observations.keys.size(),
+                  first.num_cells());
+    timing += row;
+    ground.push_back(d.ground_ms);
+    cluster.push_back(d.cluster_ms);
+    network.push_back(d.network_ms);
+    insert.push_back(t.insert_ms);
+    pooling.push_back(t.pooling_ms);
+    fusion.push_back(t.fusion_ms);
+    total.push_back(scan_ms);
+    ++summary.scans;
+    char status[96];
+    std::snprintf(status, sizeof status, "%.0f ms/scan, %zu cells%s", scan_ms, first.num_cells(),
+                  maps.size() > 1 ? (", +" + std::to_string(static_cast<int>(follow_ms)) + " ms other maps").c_str() : "");
+    bar->update(static_cast<int64_t>(r.index) + 1, status);
+  };
+  cb.day_end = [&](const mapping::DayInfo& day) {
+    bar->finish();
+    for (size_t m = 0; m < maps.size(); ++m) {
+      std::vector<mapping::CellView> cells = day_cells(*maps[m], day.offset);
+      if (m > 0) take_occupancy(cells, first);
+      summary.day_cells[m].push_back(cells.size());
+      const fs::path dir = fs::path(outputs[m].out_dir) / "days" / day.name;
+      fs::create_directories(dir);
+      mapping::write_cells_ply((dir / "cells.ply").string(), cells, resolution);
+      if (outputs[m].write_exports) {
+        write_png(mapping::render_cells_bev(cells, resolution, mapping::MapBevView{},
+                                            outputs[m].name + ": day " + day.name + " (" +
+                                                std::to_string(cells.size()) + " cells)"),
+                  (dir / "bev.png").string());
+      }
+    }
+  };
+  mapping::map_days(config.data_root, config.days, detector, first, run, cb);
+
+  summary.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+  summary.median = {median(ground), median(cluster), median(network), median(insert),
+                    median(pooling), median(fusion), median(total)};
+  {
+    const std::string path = (fs::path(outputs[0].out_dir) / "timing.csv").string();
+    nn::AtomicWrite w(path);
+    std::FILE* f = std::fopen(w.temp().c_str(), "wb");
+    const bool ok = f && std::fwrite(timing.data(), 1, timing.size(), f) == timing.size();
+    if (f) std::fclose(f);
+    if (!ok) throw std::runtime_error(path + ": cannot write");
+    w.commit();
+  }
+  for (size_t m = 0; m < maps.size(); ++m) {
+    const fs::path dir(outputs[m].out_dir);
+    summary.map_cells.push_back(maps[m]->num_cells());
+    summary.map_bytes.push_back(maps[m]->memory_bytes());
+    if (outputs[m].save_map) maps[m]->save((dir / "map.h5").string());
+    if (outputs[m].write_exports) {
+      std::vector<mapping::CellView> cells = maps[m]->cells();
+      if (m > 0) take_occupancy(cells, first);
+      std::erase_if(cells, [&](const mapping::CellView& c) { return c.occupancy <= 0.5f; });
+      mapping::write_color_octree((dir / "map.ot").string(), cells, resolution);
+      mapping::write_cells_ply((dir / "map.ply").string(), cells, resolution);
+    }
+  }
+  return summary;
+}
+
+}  // namespace roctomap::pipeline

@@ -1,0 +1,371 @@
+#include "train/fusion_training.hpp"
+
+#include <spdlog/spdlog.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <limits>
+#include <nlohmann/json.hpp>
+#include <numeric>
+
+#include "nn/optim.hpp"
+#include "train/classes.hpp"
+#include "train/metrics_csv.hpp"
+#include "train/plot.hpp"
+#include "train/progress.hpp"
+
+namespace roctomap {
+namespace {
+
+// The MNTD rule of mntd.hpp: a cell last observed at (f0, t0) keeps its state
+// when observed at (f, t) if it napped through at most MNTD frames / seconds.
+bool keeps_state(const mapping::Mntd& m, int64_t f0, double t0, int64_t f, double t) {
+  switch (m.unit) {
+    case mapping::Mntd::Unit::kFrames: return static_cast<double>(f - f0 - 1) <= m.value;
+    case mapping::Mntd::Unit::kSeconds: return t - t0 <= m.value;
+    case mapping::Mntd::Unit::kInfinite: break;
+  }
+  return true;
+}
+
+// Counts of one pass: unweighted NLL, and a confusion matrix.
+struct StepTally {
+  double nll = 0;
+  std::vector<std::vector<int64_t>> confusion =
+      std::vector<std::vector<int64_t>>(kNumClasses, std::vector<int64_t>(kNumClasses, 0));
+  int64_t steps = 0, correct = 0;
+
+  // logits [rows, K]; rows with a negative target are skipped.
+  void add(const float* logits, std::span<const int32_t> target) {
+    for (size_t r = 0; r < target.size(); ++r) {
+      const int y = target[r];
+      if (y < 0) continue;
+      const float* l = logits + r * kNumClasses;
+      const float mx = *std::max_element(l, l + kNumClasses);
+      double z = 0;
+      for (int k = 0; k < kNumClasses; ++k) z += std::exp(static_cast<double>(l[k] - mx));
+      nll += std::log(z) - (l[y] - mx);
+      const int pred = static_cast<int>(std::max_element(l, l + kNumClasses) - l);
+      ++confusion[y][pred];
+      correct += pred == y;
+      ++steps;
+    }
+  }
+  double loss() const { return steps ? nll / steps : 0; }
+  double accuracy() const { return steps ? static_cast<double>(correct) / steps : 0; }
+  // Mean over the classes that occur of the per-class accuracy (recall).
+  double mean_accuracy() const {
+    double sum = 0;
+    int present = 0;
+    for (int c = 0; c < kNumClasses; ++c) {
+      const int64_t row = std::accumulate(confusion[c].begin(), confusion[c].end(), int64_t{0});
+      if (row == 0) continue;
+      sum += static_cast<double>(confusion[c][c]) / row;
+      ++present;
+    }
+    return present ? sum / present : 0;
+  }
+};
+
+nlohmann::json epoch_json(const FusionEpoch& e) {
+  return {{"epoch", e.epoch},
+          {"lr", e.lr},
+          {"train_loss", e.train_loss},
+          {"train_accuracy", e.train_accuracy},
+          {"train_mean_accuracy", e.train_mean_accuracy},
+          {"val_loss", e.val_loss},
+          {"val_accuracy", e.val_accuracy},
+          {"val_mean_accuracy", e.val_mean_accuracy},
+          {"seconds", e.seconds},
+          {"steps_per_second", e.steps_per_second}};
+}
+
+FusionEpoch epoch_from_json(const nlohmann::json& j) {
+  FusionEpoch e;
+  e.epoch = j.at("epoch");
+  e.lr = j.at("lr");
+  e.train_loss = j.at("train_loss");
+  e.train_accuracy = j.at("train_accuracy");
+  e.train_mean_accuracy = j.at("train_mean_accuracy");
+  e.val_loss = j.at("val_loss");
+  e.val_accuracy = j.at("val_accuracy");
+  e.val_mean_accuracy = j.at("val_mean_accuracy");
+  e.seconds = j.at("seconds");
+  e.steps_per_second = j.at("steps_per_second");
+  return e;
+}
+
+void write_metrics(const std::string& path, const std::vector<FusionEpoch>& history) {
+  MetricsCsv csv({"epoch", "lr", "train_loss", "train_accuracy", "train_mean_accuracy", "val_loss", "val_accuracy",
+                  "val_mean_accuracy", "seconds", "steps_per_second"});
+  for (const auto& e : history)
+    csv.add({static_cast<double>(e.epoch), e.lr, e.train_loss, e.train_accuracy, e.train_mean_accuracy, e.val_loss,
+             e.val_accuracy, e.val_mean_accuracy, e.seconds, e.steps_per_second});
+  csv.write(path);
+}
+
+void write_curves(const std::string& dir, const std::vector<FusionEpoch>& history, bool with_val) {
+  namespace fs = std::filesystem;
+  const std::vector<Rgb> palette = default_palette();
+  Series tl{"train", {}, {}, palette[0]}, vl{"validation", {}, {}, palette[1]};
+  Series ta{"train", {}, {}, palette[0]}, va{"validation", {}, {}, palette[1]};
+  Series tm{"train (mean acc.)", {}, {}, palette[2]}, vm{"validation (mean acc.)", {}, {}, palette[3]};
+  for (const auto& e : history) {
+    for (Series* s : {&tl, &vl, &ta, &va, &tm, &vm}) s->x.push_back(e.epoch);
+    tl.y.push_back(e.train_loss);
+    vl.y.push_back(e.val_loss);
+    ta.y.push_back(e.train_accuracy);
+    va.y.push_back(e.val_accuracy);
+    tm.y.push_back(e.train_mean_accuracy);
+    vm.y.push_back(e.val_mean_accuracy);
+  }
+  PlotOptions loss_plot;
+  loss_plot.title = "Nap-LSTM training: loss";
+  loss_plot.x_label = "epoch";
+  loss_plot.y_label = "cross-entropy per step";
+  std::vector<Series> losses{tl}, accs{ta, tm};
+  if (with_val) {
+    losses.push_back(vl);
+    accs.push_back(va);
+    accs.push_back(vm);
+  }
+  save_line_plot((fs::path(dir) / "loss.png").string(), losses, loss_plot);
+  PlotOptions acc_plot = loss_plot;
+  acc_plot.title = "Nap-LSTM training: accuracy per step";
+  acc_plot.y_label = "accuracy";
+  acc_plot.y_min = 0.0;
+  acc_plot.y_max = 1.0;
+  save_line_plot((fs::path(dir) / "accuracy.png").string(), accs, acc_plot);
+}
+
+}  // namespace
+
+nn::WeightsMeta fusion_meta(const nn::FusionLstm& model) {
+  nn::WeightsMeta meta;
+  meta.architecture = model.architecture();
+  meta.class_names = class_names();
+  meta.attributes["model"] = "fusion";
+  meta.attributes["input"] = "cell observation f_cell (Eq. 7): mean of the points' detector features";
+  return meta;
+}
+
+std::vector<float> target_class_weights(const ObservationSet& set) {
+  std::vector<double> count(kNumClasses, 0.0);
+  double total = 0;
+  for (int32_t t : set.target)
+    if (t >= 0 && t < kNumClasses) {
+      count[t] += 1;
+      total += 1;
+    }
+  std::vector<float> w(kNumClasses, 0.0f);
+  for (int c = 0; c < kNumClasses; ++c)
+    w[c] = count[c] > 0 ? static_cast<float>(total / (kNumClasses * count[c])) : 0.0f;
+  return w;
+}
+
+SequenceBatch make_sequence_batch(const ObservationSet& set, std::span<const size_t> seqs,
+                                  std::span<const int64_t> starts, int64_t t0, int64_t t1, const mapping::Mntd& mntd) {
+  const int64_t B = static_cast<int64_t>(seqs.size()), T = t1 - t0, D = set.feature_dim;
+  SequenceBatch b;
+  b.x = nn::Tensor::zeros(nn::Shape{T, B, D});
+  b.step.assign(T * B, 0);
+  b.reset.assign(T * B, 0);
+  b.target.assign(T * B, kIgnoreLabel);
+  for (int64_t r = 0; r < B; ++r) {
+    const size_t s = seqs[r];
+    const int64_t first = set.offsets[s] + starts[r], end = set.offsets[s + 1];
+    for (int64_t t = t0; t < t1; ++t) {
+      const int64_t obs = first + t;
+      if (obs >= end) break;  // padding from here on
+      const int64_t row = (t - t0) * B + r;
+      std::copy(set.feature(obs), set.feature(obs) + D, b.x.data() + row * D);
+      b.step[row] = 1;
+      b.target[row] = set.target[obs];
+      if (obs > first && !keeps_state(mntd, set.frame[obs - 1], set.time[obs - 1], set.frame[obs], set.time[obs]))
+        b.reset[row] = 1;
+      ++b.observed;
+    }
+  }
+  return b;
+}
+
+SequenceEval evaluate_sequences(const nn::FusionLstm& model, const ObservationSet& set, int batch, int segment,
+                                const mapping::Mntd& mntd) {
+  nn::NoGrad no_grad;
+  // Longest first, so that a batch's rows have similar lengths (less padding).
+  std::vector<size_t> order(set.size());
+  std::iota(order.begin(), order.end(), size_t{0});
+  std::stable_sort(order.begin(), order.end(), [&](size_t a, size_t b) { return set.length(a) > set.length(b); });
+  StepTally tally;
+  for (size_t first = 0; first < order.size(); first += batch) {
+    const size_t last = std::min(order.size(), first + static_cast<size_t>(batch));
+    const std::span<const size_t> seqs(order.data() + first, last - first);
+    const std::vector<int64_t> starts(seqs.size(), 0);
+    const int64_t T = set.length(seqs[0]);
+    nn::Lstm::State state = model.lstm().zero_state(static_cast<int64_t>(seqs.size()));
+    for (int64_t t0 = 0; t0 < T; t0 += segment) {
+      const SequenceBatch b = make_sequence_batch(set, seqs, starts, t0, std::min(T, t0 + segment), mntd);
+      const nn::Var logits = model.forward(nullptr, b.x, state, b.step, b.reset);
+      tally.add(logits.value.data(), b.target);
+    }
+  }
+  SequenceEval ev;
+  ev.loss = tally.loss();
+  ev.accuracy = tally.accuracy();
+  ev.mean_accuracy = tally.mean_accuracy();
+  ev.steps = tally.steps;
+  ev.confusion = tally.confusion;
+  return ev;
+}
+
+FusionTrainResult train_fusion(nn::FusionLstm& model, const ObservationSet& train, const ObservationSet& val,
+                               const FusionTrainConfig& cfg) {
+  namespace fs = std::filesystem;
+  if (train.size() == 0) throw std::invalid_argument("train_fusion: no training sequences");
+  if (train.feature_dim != model.config().input || (val.size() && val.feature_dim != model.config().input))
+    throw std::invalid_argument("train_fusion: observations of width " + std::to_string(train.feature_dim) +
+                                ", the model takes " + std::to_string(model.config().input));
+  if (cfg.batch <= 0 || cfg.segment <= 0) throw std::invalid_argument("train_fusion: batch and segment must be > 0");
+  fs::create_directories(cfg.out_dir);
+  const std::string ckpt = (fs::path(cfg.out_dir) / "checkpoint.h5").string();
+  const std::string best_path = (fs::path(cfg.out_dir) / "fusion.h5").string();
+  const std::string csv_path = (fs::path(cfg.out_dir) / "metrics.csv").string();
+  const bool with_val = val.size() > 0;
+
+  nn::ParamStore& store = model.store();
+  nn::Adam adam(store, nn::AdamOptions{.lr = cfg.lr});
+  FusionTrainResult result;
+  double best_metric = -1;
+  int since_best = 0;
+  int start_epoch = 0;
+  if (cfg.resume && fs::exists(ckpt)) {
+    const nn::CheckpointInfo info = nn::load_checkpoint(ckpt, store, adam, model.architecture());
+    start_epoch = static_cast<int>(info.epoch);
+    for (const auto& j : nlohmann::json::parse(info.extra.at("history")))
+      result.history.push_back(epoch_from_json(j));
+    const nlohmann::json es = nlohmann::json::parse(info.extra.at("early_stopping"));
+    result.best_epoch = es.at("best_epoch");
+    best_metric = es.at("best_metric");
+    since_best = es.at("since_best");
+    result.stopped_early = es.at("stopped");
+    spdlog::info("resuming fusion training from {} after epoch {}", ckpt, start_epoch);
+  }
+  nn::NllOptions loss_opt;
+  loss_opt.ignore_index = kIgnoreLabel;
+  if (cfg.class_weights) loss_opt.class_weights = target_class_weights(train);
+
+  const size_t nbatches = (train.size() + cfg.batch - 1) / cfg.batch;
+  nn::Tape tape;
+  for (int epoch = start_epoch; epoch < cfg.epochs && !result.stopped_early; ++epoch) {
+    // The epoch's shuffle and start points depend on (seed, epoch) alone, so
+    // a resumed run sees exactly the batches of an uninterrupted one.
+    nn::Rng rng(cfg.seed * 1000003ull + static_cast<uint64_t>(epoch));
+    std::vector<size_t> order(train.size());
+    std::iota(order.begin(), order.end(), size_t{0});
+    for (size_t i = order.size(); i > 1; --i) std::swap(order[i - 1], order[rng.below(i)]);
+    std::vector<int64_t> start_of(train.size(), 0);
+    if (cfg.random_start)
+      for (size_t s : order) start_of[s] = static_cast<int64_t>(rng.below(static_cast<uint64_t>(train.length(s))));
+    adam.set_lr(nn::exponential_lr(cfg.lr, cfg.lr_decay, epoch));
+
+    ProgressBar bar("epoch " + std::to_string(epoch + 1) + "/" + std::to_string(cfg.epochs),
+                    static_cast<int64_t>(nbatches), cfg.progress ? stderr : nullptr);
+    StepTally tally;
+    int64_t observed = 0;
+    for (size_t bi = 0; bi < nbatches; ++bi) {
+      const size_t first = bi * cfg.batch, last = std::min(train.size(), first + cfg.batch);
+      const std::span<const size_t> seqs(order.data() + first, last - first);
+      std::vector<int64_t> starts(seqs.size());
+      int64_t T = 0;  // the batch runs until its longest remainder ends
+      for (size_t r = 0; r < seqs.size(); ++r) {
+        starts[r] = start_of[seqs[r]];
+        T = std::max(T, train.length(seqs[r]) - starts[r]);
+      }
+      // Truncated BPTT: one optimizer step per segment; the state carried
+      // into the next segment is detached (Lstm::operator() returns it so).
+      nn::Lstm::State state = model.lstm().zero_state(static_cast<int64_t>(seqs.size()));
+      for (int64_t t0 = 0; t0 < T; t0 += cfg.segment) {
+        const SequenceBatch b = make_sequence_batch(train, seqs, starts, t0, std::min(T, t0 + cfg.segment), cfg.mntd);
+        observed += b.observed;
+        const bool any_target = std::any_of(b.target.begin(), b.target.end(), [](int32_t t) { return t >= 0; });
+        if (!any_target) {  // nothing to learn here: only carry the state on
+          nn::NoGrad no_grad;
+          model.forward(nullptr, b.x, state, b.step, b.reset);
+          continue;
+        }
+        store.zero_grad();
+        const nn::Var logits = model.forward(&tape, b.x, state, b.step, b.reset);
+        const nn::Var loss = nn::cross_entropy(logits, b.target, loss_opt);
+        tape.backward(loss);
+        tape.clear();
+        if (cfg.clip_grad_norm > 0) nn::clip_grad_norm(store, cfg.clip_grad_norm);
+        adam.step();
+        tally.add(logits.value.data(), b.target);
+      }
+      if (cfg.progress) {
+        char status[96];
+        std::snprintf(status, sizeof status, "loss %.4f acc %.3f", tally.loss(), tally.accuracy());
+        bar.update(static_cast<int64_t>(bi + 1), status);
+      }
+    }
+    const double train_seconds = bar.elapsed_seconds();
+    FusionEpoch e;
+    e.epoch = epoch + 1;
+    e.lr = adam.lr();
+    e.train_loss = tally.loss();
+    e.train_accuracy = tally.accuracy();
+    e.train_mean_accuracy = tally.mean_accuracy();
+    e.steps_per_second = train_seconds > 0 ? observed / train_seconds : 0;
+    if (with_val) {
+      const SequenceEval ev = evaluate_sequences(model, val, cfg.val_batch, cfg.segment, cfg.mntd);
+      e.val_loss = ev.loss;
+      e.val_accuracy = ev.accuracy;
+      e.val_mean_accuracy = ev.mean_accuracy;
+    }
+    e.seconds = bar.elapsed_seconds();
+    if (cfg.progress) {
+      char status[160];
+      std::snprintf(status, sizeof status, "loss %.4f acc %.3f | val loss %.4f acc %.3f mean acc %.3f",
+                    e.train_loss, e.train_accuracy, e.val_loss, e.val_accuracy, e.val_mean_accuracy);
+      bar.finish(status);
+    }
+    result.history.push_back(e);
+
+    // Early stopping: fusion.h5 always holds the best epoch so far (the
+    // latest one without validation).
+    if (!with_val || e.val_mean_accuracy > best_metric) {
+      best_metric = with_val ? e.val_mean_accuracy : best_metric;
+      result.best_epoch = e.epoch;
+      since_best = 0;
+      nn::save_weights(best_path, store, fusion_meta(model));
+    } else {
+      ++since_best;
+      if (cfg.patience > 0 && since_best >= cfg.patience) result.stopped_early = true;
+    }
+
+    nn::CheckpointInfo info;
+    info.meta = fusion_meta(model);
+    info.epoch = epoch + 1;
+    nlohmann::json hist = nlohmann::json::array();
+    for (const auto& h : result.history) hist.push_back(epoch_json(h));
+    info.extra["history"] = hist.dump();
+    info.extra["early_stopping"] = nlohmann::json{{"best_epoch", result.best_epoch},
+                                                  {"best_metric", best_metric},
+                                                  {"since_best", since_best},
+                                                  {"stopped", result.stopped_early}}
+                                       .dump();
+    nn::save_checkpoint(ckpt, store, adam, info);
+    write_metrics(csv_path, result.history);
+    write_curves(cfg.out_dir, result.history, with_val);
+    if (result.stopped_early)
+      spdlog::info("early stop after epoch {}: no better validation mean accuracy since epoch {}", e.epoch,
+                   result.best_epoch);
+  }
+  // The model leaves with the best epoch's weights.
+  if (result.best_epoch > 0) nn::load_weights(best_path, store, model.architecture());
+  return result;
+}
+
+}  // namespace roctomap

@@ -1,0 +1,103 @@
+#pragma once
+// Training the shared-weight Nap-LSTM of the Recurrent-OctoMap (Sec. III-D,
+// IV-B): sequence to sequence from a cell's observations to its labels, with
+// the MNTD infinite (a sequence is the cell's observations only, so napping
+// through unobserved frames is implicit), mini-batches of 32 sequences, each
+// from a random start point to its end, unrolled with truncated BPTT over
+// segments of a fixed length (the state carried into the next segment
+// detached, shorter sequences masked), 100 epochs of Adam with lr 0.001
+// decayed by 0.95 per epoch, NLL loss. Validation steps every validation
+// sequence from its start; early stopping keeps the best epoch's weights.
+#include <cstdint>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "mapping/mntd.hpp"
+#include "nn/models/fusion_lstm.hpp"
+#include "nn/weights_io.hpp"
+#include "train/observations.hpp"
+
+namespace roctomap {
+
+struct FusionTrainConfig {
+  // Optimisation (the paper: batch 32, 100 epochs, lr 0.001, decay 0.95).
+  int epochs = 100;
+  float lr = 0.001f;
+  float lr_decay = 0.95f;
+  int batch = 32;               // sequences per mini-batch
+  int segment = 50;             // truncated BPTT: steps per unrolled segment
+  float clip_grad_norm = 5.0f;  // 0: off
+  bool class_weights = true;    // inverse-frequency weights of the targets in the loss
+  bool random_start = true;     // each sequence from a random start point (else from 0)
+  // The training MNTD: the state resets when a sequence's gap between two
+  // observations exceeds it. The paper trains with MNTD = infinity (off).
+  mapping::Mntd mntd = mapping::Mntd::infinite();
+  // Early stopping on the validation mean accuracy: stop after this many
+  // epochs without improvement (0: never); fusion.h5 is the best epoch's.
+  int patience = 10;
+  int val_batch = 256;          // sequences per validation batch
+  uint64_t seed = 1;
+  // Output: DIR/checkpoint.h5 (every epoch), DIR/fusion.h5 (best epoch),
+  // DIR/metrics.csv, DIR/loss.png, DIR/accuracy.png.
+  std::string out_dir;
+  bool resume = false;          // continue from DIR/checkpoint.h5 when present
+  bool progress = true;
+};
+
+struct FusionEpoch {
+  int epoch = 0;  // 1-based
+  float lr = 0;
+  double train_loss = 0, train_accuracy = 0, train_mean_accuracy = 0;
+  double val_loss = 0, val_accuracy = 0, val_mean_accuracy = 0;
+  double seconds = 0;
+  double steps_per_second = 0;  // observation steps (not padding) trained per second
+};
+
+struct FusionTrainResult {
+  std::vector<FusionEpoch> history;  // every epoch so far (resumed ones included)
+  int best_epoch = 0;                // whose weights are in fusion.h5 and in the model
+  bool stopped_early = false;
+};
+
+// Per-step metrics of the model over every observation with a target, the
+// state running through each sequence from its start (MNTD resets as given).
+struct SequenceEval {
+  double loss = 0, accuracy = 0, mean_accuracy = 0;
+  int64_t steps = 0;
+  std::vector<std::vector<int64_t>> confusion;  // [truth][predicted]
+};
+SequenceEval evaluate_sequences(const nn::FusionLstm& model, const ObservationSet& set, int batch = 256,
+                                int segment = 50, const mapping::Mntd& mntd = mapping::Mntd::infinite());
+
+// Trains `model` (initialised, or restored from the checkpoint when
+// resuming). On return the model holds the best epoch's weights (the last
+// epoch's without a validation set).
+FusionTrainResult train_fusion(nn::FusionLstm& model, const ObservationSet& train, const ObservationSet& val,
+                               const FusionTrainConfig& cfg);
+
+// --- Batches (exposed for the tests) ---------------------------------------
+// Steps [t0, t1) of a mini-batch, time-major for FusionLstm::forward: row b
+// is sequence seqs[b] from its observation starts[b]; step t of the batch is
+// its observation starts[b] + t. Past a sequence's end the row is padding:
+// step mask 0 (the state naps, unchanged), target kIgnoreLabel (no loss), x 0.
+// reset = 1 where the gap to the previous observation exceeds `mntd`.
+struct SequenceBatch {
+  nn::Tensor x;                  // [t1 - t0, B, feature_dim]
+  std::vector<uint8_t> step;     // [(t1 - t0) * B]
+  std::vector<uint8_t> reset;    // [(t1 - t0) * B]
+  std::vector<int32_t> target;   // [(t1 - t0) * B]
+  int64_t observed = 0;          // steps that are not padding
+};
+SequenceBatch make_sequence_batch(const ObservationSet& set, std::span<const size_t> seqs,
+                                  std::span<const int64_t> starts, int64_t t0, int64_t t1,
+                                  const mapping::Mntd& mntd = mapping::Mntd::infinite());
+
+// Inverse-frequency class weights of a set's targets: total / (K * count_c),
+// 0 for absent classes.
+std::vector<float> target_class_weights(const ObservationSet& set);
+
+// "lstm/256-128x2/4" weights meta for fusion.h5 (class names, model = fusion).
+nn::WeightsMeta fusion_meta(const nn::FusionLstm& model);
+
+}  // namespace roctomap

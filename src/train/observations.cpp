@@ -1,0 +1,462 @@
+#include "train/observations.hpp"
+
+#include <hdf5.h>
+#include <spdlog/spdlog.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+#include <memory>
+#include <utility>
+
+#include "data/types.hpp"
+#include "nn/atomic_file.hpp"
+#include "train/progress.hpp"
+
+namespace roctomap {
+namespace {
+
+constexpr double kDay = 86400.0;
+constexpr const char* kFormat = "roctomap-observations";
+
+uint64_t pack_key(const uint16_t k[3]) { return uint64_t{k[0]} | uint64_t{k[1]} << 16 | uint64_t{k[2]} << 32; }
+
+// splitmix64's finaliser: a well-mixed 64-bit hash of (key, seed).
+uint64_t mix(uint64_t x) {
+  x += 0x9e3779b97f4a7c15ull;
+  x = (x ^ (x >> 30)) * 0xbf58476d1ce4e5b9ull;
+  x = (x ^ (x >> 27)) * 0x94d049bb133111ebull;
+  return x ^ (x >> 31);
+}
+// Uniform in [0, 1), the same for a cell on every run.
+double key_uniform(uint64_t key, uint64_t seed, uint64_t salt) {
+  return static_cast<double>(mix(key ^ mix(seed * 0x100000001b3ull + salt)) >> 11) * (1.0 / 9007199254740992.0);
+}
+
+bool is_object(int32_t label) { return label == kCar || label == kPedestrian || label == kCyclist; }
+
+// ------------------------------------------------------------- HDF5 plumbing
+
+class QuietHdf5 {
+ public:
+  QuietHdf5() {
+    H5Eget_auto2(H5E_DEFAULT, &func_, &data_);
+    H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+  }
+  ~QuietHdf5() {
+    H5Eclear2(H5E_DEFAULT);
+    H5Eset_auto2(H5E_DEFAULT, func_, data_);
+  }
+
+ private:
+  H5E_auto2_t func_ = nullptr;
+  void* data_ = nullptr;
+};
+
+class Handle {
+ public:
+  using Closer = herr_t (*)(hid_t);
+  Handle(hid_t id, Closer close) : id_(id), close_(close) {}
+  Handle(const Handle&) = delete;
+  Handle& operator=(const Handle&) = delete;
+  ~Handle() {
+    if (id_ >= 0) close_(id_);
+  }
+  hid_t get() const { return id_; }
+  bool ok() const { return id_ >= 0; }
+
+ private:
+  hid_t id_;
+  Closer close_;
+};
+
+struct H5File {
+  std::string path;  // named by every error
+  hid_t id;
+  [[noreturn]] void fail(const std::string& what) const { throw data::DataError(path, what); }
+  void check(herr_t r, const std::string& what) const {
+    if (r < 0) fail(what);
+  }
+};
+
+// 64-bit FNV-1a over bytes, folded per dataset into the file's checksum.
+uint64_t fnv1a(const void* data, size_t bytes, uint64_t h) {
+  const auto* p = static_cast<const unsigned char*>(data);
+  for (size_t i = 0; i < bytes; ++i) h = (h ^ p[i]) * 0x100000001b3ull;
+  return h;
+}
+// Faster: 8 bytes per multiply (the features are most of the file).
+uint64_t checksum_words(const void* data, size_t bytes, uint64_t h) {
+  const auto* p = static_cast<const unsigned char*>(data);
+  size_t i = 0;
+  for (; i + 8 <= bytes; i += 8) {
+    uint64_t w;
+    std::memcpy(&w, p + i, 8);
+    h = mix(h ^ w);
+  }
+  return fnv1a(p + i, bytes - i, h);
+}
+
+void write_string_attr(const H5File& f, const char* name, const std::string& value) {
+  Handle type(H5Tcopy(H5T_C_S1), H5Tclose);
+  H5Tset_size(type.get(), std::max<size_t>(1, value.size()));
+  Handle space(H5Screate(H5S_SCALAR), H5Sclose);
+  Handle attr(H5Acreate2(f.id, name, type.get(), space.get(), H5P_DEFAULT, H5P_DEFAULT), H5Aclose);
+  if (!attr.ok()) f.fail(std::string("cannot create attribute ") + name);
+  std::string padded = value.empty() ? std::string(1, '\0') : value;
+  f.check(H5Awrite(attr.get(), type.get(), padded.data()), std::string("cannot write attribute ") + name);
+}
+
+void write_int_attr(const H5File& f, const char* name, int64_t value) {
+  Handle space(H5Screate(H5S_SCALAR), H5Sclose);
+  Handle attr(H5Acreate2(f.id, name, H5T_STD_I64LE, space.get(), H5P_DEFAULT, H5P_DEFAULT), H5Aclose);
+  if (!attr.ok()) f.fail(std::string("cannot create attribute ") + name);
+  f.check(H5Awrite(attr.get(), H5T_NATIVE_INT64, &value), std::string("cannot write attribute ") + name);
+}
+
+void write_u64_attr(const H5File& f, const char* name, uint64_t value) {
+  Handle space(H5Screate(H5S_SCALAR), H5Sclose);
+  Handle attr(H5Acreate2(f.id, name, H5T_STD_U64LE, space.get(), H5P_DEFAULT, H5P_DEFAULT), H5Aclose);
+  if (!attr.ok()) f.fail(std::string("cannot create attribute ") + name);
+  f.check(H5Awrite(attr.get(), H5T_NATIVE_UINT64, &value), std::string("cannot write attribute ") + name);
+}
+
+bool has_attr(const H5File& f, const char* name) { return H5Aexists(f.id, name) > 0; }
+
+std::string read_string_attr(const H5File& f, const char* name) {
+  if (!has_attr(f, name)) f.fail(std::string("no attribute '") + name + "' (not an observation cache)");
+  Handle attr(H5Aopen(f.id, name, H5P_DEFAULT), H5Aclose);
+  Handle type(H5Aget_type(attr.get()), H5Tclose);
+  if (!attr.ok() || !type.ok() || H5Tget_class(type.get()) != H5T_STRING || H5Tis_variable_str(type.get()) > 0)
+    f.fail(std::string("attribute '") + name + "' is not a fixed-length string");
+  std::string s(H5Tget_size(type.get()), '\0');
+  f.check(H5Aread(attr.get(), type.get(), s.data()), std::string("cannot read attribute ") + name);
+  const size_t end = s.find('\0');
+  if (end != std::string::npos) s.resize(end);
+  return s;
+}
+
+template <typename T>
+T read_num_attr(const H5File& f, const char* name, hid_t mem_type) {
+  if (!has_attr(f, name)) f.fail(std::string("no attribute '") + name + "'");
+  Handle attr(H5Aopen(f.id, name, H5P_DEFAULT), H5Aclose);
+  T v{};
+  if (!attr.ok() || H5Aread(attr.get(), mem_type, &v) < 0) f.fail(std::string("cannot read attribute ") + name);
+  return v;
+}
+
+void write_dataset(const H5File& f, const char* name, hid_t file_type, hid_t mem_type, const void* data,
+                   std::vector<hsize_t> dims) {
+  Handle space(H5Screate_simple(static_cast<int>(dims.size()), dims.data(), nullptr), H5Sclose);
+  Handle dset(H5Dcreate2(f.id, name, file_type, space.get(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Dclose);
+  if (!dset.ok()) f.fail(std::string("cannot create dataset ") + name);
+  bool empty = false;
+  for (hsize_t d : dims) empty |= d == 0;
+  if (!empty) f.check(H5Dwrite(dset.get(), mem_type, H5S_ALL, H5S_ALL, H5P_DEFAULT, data),
+                      std::string("cannot write dataset ") + name);
+}
+
+// Reads a dataset whose shape must be exactly `dims` into `out`.
+template <typename T>
+void read_dataset(const H5File& f, const char* name, hid_t mem_type, const std::vector<hsize_t>& dims,
+                  std::vector<T>& out) {
+  if (H5Lexists(f.id, name, H5P_DEFAULT) <= 0) f.fail(std::string("no dataset '") + name + "'");
+  Handle dset(H5Dopen2(f.id, name, H5P_DEFAULT), H5Dclose);
+  if (!dset.ok()) f.fail(std::string("cannot open dataset ") + name);
+  Handle space(H5Dget_space(dset.get()), H5Sclose);
+  const int nd = H5Sget_simple_extent_ndims(space.get());
+  std::vector<hsize_t> got(std::max(nd, 0));
+  if (nd != static_cast<int>(dims.size()) || H5Sget_simple_extent_dims(space.get(), got.data(), nullptr) < 0 ||
+      got != dims)
+    f.fail(std::string("dataset '") + name + "' has an unexpected shape");
+  size_t n = 1;
+  for (hsize_t d : dims) n *= d;
+  out.resize(n);
+  if (n > 0) f.check(H5Dread(dset.get(), mem_type, H5S_ALL, H5S_ALL, H5P_DEFAULT, out.data()),
+                     std::string("cannot read dataset ") + name + " (truncated?)");
+}
+
+uint64_t set_checksum(const ObservationSet& s) {
+  uint64_t h = 0xcbf29ce484222325ull;
+  h = checksum_words(s.offsets.data(), s.offsets.size() * sizeof(int64_t), h);
+  h = checksum_words(s.keys.data(), s.keys.size() * sizeof(s.keys[0]), h);
+  h = checksum_words(s.features.data(), s.features.size() * sizeof(float), h);
+  h = checksum_words(s.time.data(), s.time.size() * sizeof(double), h);
+  h = checksum_words(s.frame.data(), s.frame.size() * sizeof(int64_t), h);
+  h = checksum_words(s.target.data(), s.target.size() * sizeof(int32_t), h);
+  return h;
+}
+
+// Opens an observation cache read-only and checks format and version.
+hid_t open_cache(const std::string& path) {
+  if (!std::filesystem::exists(path)) throw data::DataError(path, "no such file");
+  const hid_t id = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+  if (id < 0) throw data::DataError(path, "not a readable HDF5 file (truncated or foreign)");
+  return id;
+}
+
+void check_header(const H5File& f) {
+  const std::string format = read_string_attr(f, "format");
+  if (format != kFormat) f.fail("not an observation cache (format '" + format + "')");
+  const int64_t version = read_num_attr<int64_t>(f, "version", H5T_NATIVE_INT64);
+  if (version != kObservationsFormatVersion)
+    f.fail("observation cache version " + std::to_string(version) + ", this build reads version " +
+           std::to_string(kObservationsFormatVersion));
+}
+
+}  // namespace
+
+// ------------------------------------------------------------- ObservationSet
+
+void ObservationSet::add_sequence(const std::array<uint16_t, 3>& key, const float* feats, const double* times,
+                                  const int64_t* frames, const int32_t* targets, int64_t n) {
+  keys.push_back(key);
+  features.insert(features.end(), feats, feats + n * feature_dim);
+  time.insert(time.end(), times, times + n);
+  frame.insert(frame.end(), frames, frames + n);
+  target.insert(target.end(), targets, targets + n);
+  offsets.push_back(offsets.back() + n);
+}
+
+ObservationStats observation_stats(const ObservationSet& set) {
+  ObservationStats st;
+  st.sequences = static_cast<int64_t>(set.size());
+  st.observations = set.observations();
+  for (size_t s = 0; s < set.size(); ++s) {
+    st.max_length = std::max(st.max_length, set.length(s));
+    bool object = false;
+    for (int64_t i = set.offsets[s]; i < set.offsets[s + 1]; ++i) object |= is_object(set.target[i]);
+    st.object_sequences += object;
+  }
+  for (int32_t t : set.target) {
+    if (t >= 0 && t < kNumClasses)
+      ++st.targets[t];
+    else
+      ++st.ignored;
+  }
+  st.mean_length = st.sequences ? static_cast<double>(st.observations) / st.sequences : 0;
+  return st;
+}
+
+std::pair<ObservationSet, ObservationSet> split_observations(const ObservationSet& set, double val_fraction,
+                                                             uint64_t seed) {
+  std::pair<ObservationSet, ObservationSet> out;
+  out.first.feature_dim = out.second.feature_dim = set.feature_dim;
+  for (size_t s = 0; s < set.size(); ++s) {
+    const int64_t b = set.offsets[s];
+    ObservationSet& dst = key_uniform(pack_key(set.keys[s].data()), seed, 2) < val_fraction ? out.second : out.first;
+    dst.add_sequence(set.keys[s], set.feature(b), &set.time[b], &set.frame[b], &set.target[b], set.length(s));
+  }
+  return out;
+}
+
+// ------------------------------------------------------------- ObservationRecorder
+
+ObservationRecorder::ObservationRecorder(const ObservationRecorderConfig& config,
+                                         const std::vector<const mapping::GroundTruthMap*>& training_days)
+    : config_(config) {
+  std::unordered_set<uint64_t> background;
+  for (const mapping::GroundTruthMap* gt : training_days)
+    for (const mapping::GroundTruthCell& c : gt->cells())
+      if (is_object(c.label)) objects_.insert(pack_key(c.key));
+  for (const mapping::GroundTruthMap* gt : training_days)
+    for (const mapping::GroundTruthCell& c : gt->cells())
+      if (c.label == kBackground && !objects_.count(pack_key(c.key))) background.insert(pack_key(c.key));
+  if (config_.background_fraction >= 0)
+    background_fraction_ = std::min(1.0, config_.background_fraction);
+  else if (!background.empty())
+    background_fraction_ = std::min(1.0, config_.background_per_object * static_cast<double>(objects_.size()) /
+                                             static_cast<double>(background.size()));
+  else
+    background_fraction_ = 1.0;
+}
+
+bool ObservationRecorder::keep(uint64_t key) {
+  return objects_.count(key) || key_uniform(key, config_.seed, 1) < background_fraction_;
+}
+
+void ObservationRecorder::add(const mapping::ScanObservations& obs, const mapping::GroundTruthMap& day_gt) {
+  const int64_t m = static_cast<int64_t>(obs.keys.size());
+  ++scans_;
+  seen_ += m;
+  if (m == 0) return;
+  const int64_t dim = obs.features.cols();
+  if (obs.features.rows() != m)
+    throw std::invalid_argument("ObservationRecorder::add: " + std::to_string(m) + " keys but " +
+                                std::to_string(obs.features.rows()) + " feature rows");
+  if (feature_dim_ < 0) feature_dim_ = dim;
+  if (dim != feature_dim_)
+    throw std::invalid_argument("ObservationRecorder::add: feature width " + std::to_string(dim) + ", expected " +
+                                std::to_string(feature_dim_));
+  const int64_t day = static_cast<int64_t>(std::floor(obs.time / kDay));
+  for (int64_t i = 0; i < m; ++i) {
+    uint16_t k[3] = {obs.keys[i][0], obs.keys[i][1], obs.keys[i][2]};
+    const uint64_t key = pack_key(k);
+    int32_t label = day_gt.label_at(k);
+    if (label == mapping::GroundTruthMap::kNoCell) label = kIgnoreLabel;
+    if (is_object(label)) objects_.insert(key);
+    if (!keep(key)) continue;
+    Cell& c = cells_[key];
+    if (c.day != day) {
+      c.day = day;
+      c.day_count = 0;
+    }
+    if (config_.max_per_day > 0 && c.day_count >= config_.max_per_day) continue;
+    ++c.day_count;
+    const float* f = obs.features.data() + i * dim;
+    c.features.insert(c.features.end(), f, f + dim);
+    c.time.push_back(obs.time);
+    c.frame.push_back(obs.frame);
+    c.target.push_back(label);
+    ++kept_;
+  }
+}
+
+ObservationSet ObservationRecorder::finish() {
+  ObservationSet set;
+  set.feature_dim = feature_dim_ > 0 ? feature_dim_ : 256;
+  std::vector<uint64_t> keys;
+  keys.reserve(cells_.size());
+  for (const auto& [k, c] : cells_) {
+    // A sequence without a single target teaches nothing.
+    if (std::any_of(c.target.begin(), c.target.end(), [](int32_t t) { return t >= 0; })) keys.push_back(k);
+  }
+  std::sort(keys.begin(), keys.end());
+  for (uint64_t k : keys) {
+    Cell& c = cells_.at(k);
+    const std::array<uint16_t, 3> key{static_cast<uint16_t>(k), static_cast<uint16_t>(k >> 16),
+                                      static_cast<uint16_t>(k >> 32)};
+    set.add_sequence(key, c.features.data(), c.time.data(), c.frame.data(), c.target.data(),
+                     static_cast<int64_t>(c.time.size()));
+    c = Cell{};  // free as we go: peak memory is the set plus one cell
+  }
+  cells_.clear();
+  return set;
+}
+
+// ------------------------------------------------------------- recording
+
+ObservationSet record_observations(const std::string& root, const std::vector<std::string>& days,
+                                   const mapping::Detector& detector,
+                                   const std::vector<mapping::GroundTruthMap>& ground_truth,
+                                   const RecordObservationsConfig& config) {
+  if (ground_truth.size() != days.size())
+    throw std::invalid_argument("record_observations: " + std::to_string(days.size()) + " days but " +
+                                std::to_string(ground_truth.size()) + " ground truths");
+  std::vector<const mapping::GroundTruthMap*> gts;
+  for (const auto& gt : ground_truth) gts.push_back(&gt);
+  ObservationRecorder recorder(config.recorder, gts);
+  spdlog::info("recording observations of {} days: every object cell, {:.3f} of the background cells", days.size(),
+               recorder.background_fraction());
+
+  mapping::SemanticMapConfig map_config = config.map;
+  map_config.fusion = mapping::FusionType::kBayes;
+  mapping::SemanticMap map(map_config, nullptr);
+  size_t day_index = 0;
+  std::unique_ptr<ProgressBar> bar;
+  mapping::MapRunCallbacks callbacks;
+  callbacks.day_start = [&](const mapping::DayInfo& day) {
+    bar = std::make_unique<ProgressBar>("recording day " + day.name, static_cast<int64_t>(day.scans),
+                                        config.progress ? stderr : nullptr);
+  };
+  callbacks.scan = [&](const mapping::ScanRecord& r) {
+    recorder.add(r.observations, ground_truth[day_index]);
+    bar->update(static_cast<int64_t>(r.index + 1),
+                std::to_string(recorder.observations_kept()) + " observations kept");
+  };
+  callbacks.day_end = [&](const mapping::DayInfo&) {
+    bar->finish(std::to_string(recorder.observations_kept()) + " observations kept");
+    ++day_index;
+  };
+  mapping::map_days(root, days, detector, map, config.run, callbacks);
+  spdlog::info("{} scans, {} cell observations, {} kept", recorder.scans(), recorder.observations_seen(),
+               recorder.observations_kept());
+  return recorder.finish();
+}
+
+// ------------------------------------------------------------- cache
+
+void save_observations(const std::string& path, const ObservationSet& set, const std::string& inputs) {
+  const int64_t S = static_cast<int64_t>(set.size()), N = set.observations();
+  if (static_cast<int64_t>(set.offsets.size()) != S + 1 ||
+      static_cast<int64_t>(set.features.size()) != N * set.feature_dim ||
+      static_cast<int64_t>(set.time.size()) != N || static_cast<int64_t>(set.frame.size()) != N ||
+      static_cast<int64_t>(set.target.size()) != N)
+    throw std::invalid_argument("save_observations: inconsistent set");
+  nn::check_output_dir(path);
+  nn::AtomicWrite w(path);
+  {
+    QuietHdf5 quiet;
+    Handle file(H5Fcreate(w.temp().c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT), H5Fclose);
+    const H5File f{path, file.get()};
+    if (!file.ok()) f.fail("cannot create file");
+    write_string_attr(f, "format", kFormat);
+    write_int_attr(f, "version", kObservationsFormatVersion);
+    write_int_attr(f, "feature_dim", set.feature_dim);
+    write_string_attr(f, "inputs", inputs);
+    write_u64_attr(f, "checksum", set_checksum(set));
+    const hsize_t s = static_cast<hsize_t>(S), n = static_cast<hsize_t>(N);
+    write_dataset(f, "offsets", H5T_STD_I64LE, H5T_NATIVE_INT64, set.offsets.data(), {s + 1});
+    write_dataset(f, "keys", H5T_STD_U16LE, H5T_NATIVE_UINT16, set.keys.data(), {s, 3});
+    write_dataset(f, "features", H5T_IEEE_F32LE, H5T_NATIVE_FLOAT, set.features.data(),
+                  {n, static_cast<hsize_t>(set.feature_dim)});
+    write_dataset(f, "time", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, set.time.data(), {n});
+    write_dataset(f, "frame", H5T_STD_I64LE, H5T_NATIVE_INT64, set.frame.data(), {n});
+    write_dataset(f, "target", H5T_STD_I32LE, H5T_NATIVE_INT32, set.target.data(), {n});
+    if (H5Fflush(file.get(), H5F_SCOPE_GLOBAL) < 0) f.fail("cannot flush");
+  }
+  w.commit();
+}
+
+std::string read_observations_inputs(const std::string& path) {
+  QuietHdf5 quiet;
+  Handle file(open_cache(path), H5Fclose);
+  const H5File f{path, file.get()};
+  check_header(f);
+  return read_string_attr(f, "inputs");
+}
+
+std::optional<ObservationSet> load_observations(const std::string& path, const std::string& expected_inputs) {
+  if (!std::filesystem::exists(path)) return std::nullopt;
+  QuietHdf5 quiet;
+  Handle file(open_cache(path), H5Fclose);
+  const H5File f{path, file.get()};
+  check_header(f);
+  if (read_string_attr(f, "inputs") != expected_inputs) return std::nullopt;
+  ObservationSet set;
+  set.feature_dim = read_num_attr<int64_t>(f, "feature_dim", H5T_NATIVE_INT64);
+  if (set.feature_dim <= 0) f.fail("feature_dim " + std::to_string(set.feature_dim));
+  const uint64_t checksum = read_num_attr<uint64_t>(f, "checksum", H5T_NATIVE_UINT64);
+
+  // The sequence count from /offsets' own shape; everything else must agree.
+  if (H5Lexists(f.id, "offsets", H5P_DEFAULT) <= 0) f.fail("no dataset 'offsets'");
+  hsize_t noff = 0;
+  {
+    Handle d(H5Dopen2(f.id, "offsets", H5P_DEFAULT), H5Dclose);
+    Handle sp(H5Dget_space(d.get()), H5Sclose);
+    if (!d.ok() || H5Sget_simple_extent_ndims(sp.get()) != 1 ||
+        H5Sget_simple_extent_dims(sp.get(), &noff, nullptr) < 0 || noff < 1)
+      f.fail("dataset 'offsets' has an unexpected shape");
+  }
+  read_dataset(f, "offsets", H5T_NATIVE_INT64, {noff}, set.offsets);
+  const hsize_t S = noff - 1;
+  if (set.offsets[0] != 0) f.fail("offsets do not start at 0");
+  for (hsize_t s = 0; s < S; ++s)
+    if (set.offsets[s + 1] < set.offsets[s]) f.fail("offsets decrease at sequence " + std::to_string(s));
+  const hsize_t N = static_cast<hsize_t>(set.offsets.back());
+  std::vector<uint16_t> keys;
+  read_dataset(f, "keys", H5T_NATIVE_UINT16, {S, 3}, keys);
+  set.keys.resize(S);
+  for (hsize_t s = 0; s < S; ++s) set.keys[s] = {keys[3 * s], keys[3 * s + 1], keys[3 * s + 2]};
+  read_dataset(f, "features", H5T_NATIVE_FLOAT, {N, static_cast<hsize_t>(set.feature_dim)}, set.features);
+  read_dataset(f, "time", H5T_NATIVE_DOUBLE, {N}, set.time);
+  read_dataset(f, "frame", H5T_NATIVE_INT64, {N}, set.frame);
+  read_dataset(f, "target", H5T_NATIVE_INT32, {N}, set.target);
+  if (set_checksum(set) != checksum) f.fail("checksum mismatch (corrupt file)");
+  for (int32_t t : set.target)
+    if (t != kIgnoreLabel && (t < 0 || t >= kNumClasses)) f.fail("target " + std::to_string(t) + " is not a class");
+  return set;
+}
+
+}  // namespace roctomap

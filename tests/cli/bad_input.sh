@@ -1,0 +1,111 @@
+#!/usr/bin/env bash
+# The bad-input table of docs/bad-input.md, row by row, through the command
+# line: each bad input must end the command with a non-zero exit, a message
+# that names the file and the problem, and no partial output file.
+#   bad_input.sh ROCTOMAP_BINARY
+set -uo pipefail
+bin="$1"
+py=/usr/bin/python3
+work="$(mktemp -d)"
+trap 'rm -rf "$work"' EXIT
+fails=0
+export OMP_WAIT_POLICY=PASSIVE
+
+# A tiny dataset and tiny trained networks to break.
+"$bin" --threads 1 simulate --out "$work/good" --days 2 --scans-per-day 2 --azimuth-steps 128 --bev-days none >/dev/null 2>&1 \
+  || { echo "setup: simulate failed"; exit 1; }
+"$bin" --threads 1 train detector --out "$work/det" --epochs 1 --per-class 4 --max-points 32 --quiet >/dev/null 2>&1 \
+  || { echo "setup: train detector failed"; exit 1; }
+det="$work/det/detector.h5"
+
+# row NAME EXPECTED_TEXT -- COMMAND...: the command must fail, print EXPECTED_TEXT
+# (an extended regex naming the file and/or problem) and leave no temp file in $work.
+row() {
+  local name="$1" want="$2"
+  shift 3
+  local log="$work/log.txt"
+  "$@" >"$log" 2>&1
+  local rc=$?
+  if [ $rc -eq 0 ]; then
+    echo "FAIL  $name: exit 0"; fails=$((fails + 1)); return
+  fi
+  if ! grep -Eq "$want" "$log"; then
+    echo "FAIL  $name: message does not match /$want/:"; tail -3 "$log"; fails=$((fails + 1)); return
+  fi
+  if find "$work" -name '.*.tmp.*' | grep -q .; then
+    echo "FAIL  $name: left a temp file: $(find "$work" -name '.*.tmp.*')"; fails=$((fails + 1)); return
+  fi
+  echo "ok    $name (exit $rc): $(grep -Eo "$want" "$log" | head -1)"
+}
+
+# A fresh copy of the good dataset for one row.
+fresh() { rm -rf "$work/d"; cp -r "$work/good" "$work/d"; rm -rf "$work/out"; }
+infer() { "$bin" --threads 1 infer --data "$work/d" --days all --detector "${weights:-$det}" --fusion-type bayes --out "$work/out" --quiet "$@"; }
+bin0="$work/d/sequences/01/velodyne/000000.bin"
+
+fresh; truncate -s -5 "$bin0"
+row "truncated .bin (size not a multiple of 16)" "000000\.bin.*multiple of 16" -- infer
+fresh; $py -c "import numpy as n,sys; a=n.fromfile(sys.argv[1],n.float32); a[5]=n.nan; a.tofile(sys.argv[1])" "$bin0"
+row "NaN coordinate" "000000\.bin.*(NaN|not finite)" -- infer
+fresh; $py -c "import numpy as n,sys; a=n.fromfile(sys.argv[1],n.float32); a[0]=n.inf; a.tofile(sys.argv[1])" "$bin0"
+row "infinite coordinate" "000000\.bin.*(inf|not finite)" -- infer
+fresh; truncate -s -8 "$work/d/sequences/01/labels/000000.label"
+row "label count not equal to point count" "000000\.label" -- infer
+fresh; sed -i '$d' "$work/d/sequences/01/poses.txt"
+row "pose count not equal to scan count" "poses\.txt.*(scan|pose)" -- infer
+fresh; sed -i 's/^Tr: .*/Tr: 1 0 0 x 0 1/' "$work/d/sequences/01/calib.txt"
+row "malformed calib line" "calib\.txt.*Tr" -- infer
+fresh
+row "missing sequence folder" "day 7" -- "$bin" infer --data "$work/d" --days 07 --detector "$det" --fusion-type bayes --out "$work/out"
+
+# KITTI object frames with a malformed label_2 line.
+mkdir -p "$work/k/velodyne" "$work/k/label_2" "$work/k/calib"
+cp "$work/good/sequences/01/velodyne/000000.bin" "$work/k/velodyne/000000.bin"
+printf 'P0: 1 0 0 0 0 1 0 0 0 0 1 0\nP1: 1 0 0 0 0 1 0 0 0 0 1 0\nP2: 700 0 600 0 0 700 180 0 0 0 1 0\nP3: 1 0 0 0 0 1 0 0 0 0 1 0\nR0_rect: 1 0 0 0 1 0 0 0 1\nTr_velo_to_cam: 0 -1 0 0 0 0 -1 0 1 0 0 0\nTr_imu_to_velo: 1 0 0 0 0 1 0 0 0 0 1 0\n' > "$work/k/calib/000000.txt"
+echo "Car 0.00 0 -1.58 587.01 173.33 614.12 200.12 1.65 1.67 3.64 -0.65 1.71" > "$work/k/label_2/000000.txt"
+row "malformed label_2 line" "000000\.txt.*line 1" -- "$bin" eval detector --model "$det" --kitti "$work/k"
+echo "Car 0.00 0 -1.58 587.01 173.33 614.12 200.12 1.65 1.67 3.64 -0.65 1.71 46.70 -1.59" > "$work/k/label_2/000000.txt"
+sed -i 's/^R0_rect: .*/R0_rect: 1 0 0 0 1/' "$work/k/calib/000000.txt"
+row "malformed KITTI calib line" "000000\.txt.*R0_rect" -- "$bin" eval detector --model "$det" --kitti "$work/k"
+
+# Weight files: a missing dataset, a wrong shape, another format version, another architecture.
+h5edit() {  # h5edit SRC DST PYTHON-STATEMENTS-ON-f
+  cp "$1" "$2"
+  $py -c "import h5py,numpy as np,sys
+f=h5py.File(sys.argv[1],'r+')
+$3
+f.close()" "$2"
+}
+fresh
+h5edit "$det" "$work/w_missing.h5" "del f['params/classifier/weight']"
+row "weight file: missing dataset" "w_missing\.h5.*classifier/weight" -- env weights="$work/w_missing.h5" bash -c "$(declare -f infer); bin='$bin' work='$work' det='$det' infer"
+h5edit "$det" "$work/w_shape.h5" "del f['params/classifier/bias']; f['params/classifier/bias']=np.zeros(5,np.float32)"
+row "weight file: wrong shape" "w_shape\.h5.*classifier/bias" -- env weights="$work/w_shape.h5" bash -c "$(declare -f infer); bin='$bin' work='$work' det='$det' infer"
+h5edit "$det" "$work/w_version.h5" "f.attrs['format_version']=np.int32(99)"
+row "weight file: wrong format version" "w_version\.h5.*(version|99)" -- env weights="$work/w_version.h5" bash -c "$(declare -f infer); bin='$bin' work='$work' det='$det' infer"
+h5edit "$det" "$work/w_arch.h5" "f.attrs['architecture']='pointnet/3-64-1024/1024-256/4'"
+row "weight file: different architecture" "w_arch\.h5.*architecture" -- env weights="$work/w_arch.h5" bash -c "$(declare -f infer); bin='$bin' work='$work' det='$det' infer"
+
+# Map files: truncated, and not a map.
+fresh
+infer >/dev/null 2>&1 || { echo "setup: infer on good data failed"; exit 1; }
+cp "$work/out/map.h5" "$work/map_trunc.h5"; truncate -s $(( $(stat -c %s "$work/map_trunc.h5") / 2 )) "$work/map_trunc.h5"
+rm -rf "$work/out"
+row "truncated map file" "map_trunc\.h5" -- infer --load-map "$work/map_trunc.h5"
+row "foreign map file (a weight file)" "detector\.h5.*(map|format)" -- infer --load-map "$det"
+
+# Output folders: unwritable (under a regular file), and a full disk (a file
+# size limit: writes fail with EFBIG as on a full disk).
+fresh
+row "unwritable output folder" "out/x|Not a directory|cannot create" -- "$bin" --threads 1 infer --data "$work/d" --days all --detector "$det" --fusion-type bayes --out "$work/good/summary.json/x" --quiet
+fresh
+row "full disk (file size limit)" "map\.h5|cells\.ply|timing\.csv|write|File too large|space" -- bash -c 'trap "" XFSZ; ulimit -f 16; "$0" --threads 1 infer --data "$1" --days all --detector "$2" --fusion-type bayes --out "$3" --quiet' "$bin" "$work/d" "$det" "$work/out"
+
+# Accepted inputs that could crash a careless reader: an empty scan and a one-point scan.
+fresh; : > "$bin0"; : > "$work/d/sequences/01/labels/000000.label"
+if infer >/dev/null 2>&1; then echo "ok    empty scan: mapped (no observations)"; else echo "FAIL  empty scan was refused"; fails=$((fails + 1)); fi
+fresh; $py -c "import numpy as n,sys; n.array([3,1,0.5,0],n.float32).tofile(sys.argv[1]); n.array([10],n.uint32).tofile(sys.argv[2])" "$bin0" "$work/d/sequences/01/labels/000000.label"
+if infer >/dev/null 2>&1; then echo "ok    one-point scan: mapped"; else echo "FAIL  one-point scan was refused"; fails=$((fails + 1)); fi
+
+[ $fails -eq 0 ] && echo "bad input: all rows ok" || echo "bad input: $fails row(s) failed"
+exit $fails
