@@ -9,7 +9,7 @@ As a module:
     probs, h, c = load_bundle.fusion_step(b.fusion, x, h, c)         # FusionLstm::step
     features, probs = load_bundle.detector_infer(b.detector, points, segment, num_clusters)  # PointNet::infer
 
-The layout (docs/design-eval-export.md, "Deployment bundle"):
+The layout (docs/DESIGN.md, "Deployment bundle"):
     /            @format "roctomap bundle", @bundle_version, @class_names,
                  @class_map_yaml, @config (JSON)
     /class_colours      uint8 [K, 3]

@@ -206,7 +206,8 @@ void add_train_fusion(CLI::App& train) {
   cmd->add_option("--scan-stride", o->scan_stride, "Map every k-th scan only")->capture_default_str();
   cmd->add_option("--seed", o->train.seed, "Random seed (initialisation, shuffling, split)")->capture_default_str();
   cmd->add_flag("--resume", o->train.resume, "Continue from OUT/checkpoint.h5 if present");
-  cmd->add_flag("!--no-class-weights", o->train.class_weights, "Do not weight the loss by inverse class frequency");
+  cmd->add_flag("--class-weights,!--no-class-weights", o->train.class_weights,
+                "Weight the loss by inverse class frequency (default: plain NLL, as in the paper)");
   cmd->add_flag("!--quiet", o->train.progress, "No progress bar");
   cmd->callback([o] { run_train_fusion(*o); });
 }

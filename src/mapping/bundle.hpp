@@ -3,7 +3,7 @@
 // detector's and the fusion network's weights, the classes with their
 // colours, the class map (YAML text), every preprocessing and map parameter
 // (JSON text) and the architectures, under one bundle format version. The
-// layout is in docs/design-eval-export.md ("Deployment bundle"); tools/
+// layout is in docs/DESIGN.md ("Deployment bundle"); tools/
 // load_bundle.py reads it into PyTorch.
 //
 //   /                 @format = "roctomap bundle", @bundle_version (int32),

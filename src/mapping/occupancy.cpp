@@ -1,7 +1,7 @@
 // Occupancy of the Recurrent-OctoMap (Sec. III-C): OctoMap's log-odds update
 // with ray casting. With retention 0 the tree is bit for bit the one
 // OcTree::insertPointCloud(cloud, origin, max_range, false, false) gives; the
-// work is organised differently (docs/design-occupancy.md):
+// work is organised differently (docs/DESIGN.md, "Occupancy"):
 //   1. Rays: OctoMap's own DDA (computeRayKeys, one KeyRay per thread) runs
 //      in parallel and marks cells in a dense bit grid of 16^3-cell blocks
 //      instead of two unordered_sets; the grid removes the duplicates.

@@ -1,5 +1,5 @@
 // The Recurrent-OctoMap (Sec. III-C, III-D): occupancy, Eq. 7 pooling, fusion,
-// and the map's HDF5 file (layout in docs/design-semantic-map.md).
+// and the map's HDF5 file (layout in docs/DESIGN.md, "Semantic map").
 #include "mapping/semantic_map.hpp"
 
 #include <hdf5.h>

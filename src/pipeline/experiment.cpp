@@ -404,7 +404,7 @@ ExperimentConfig experiment_preset(const std::string& name) {
   c.finetune.epochs = 10;
   c.finetune.lr = 0.001f;
   if (name == "small") {
-    c.fusion.epochs = 30;
+    c.fusion.epochs = 10;
   } else if (name == "paper") {
     c.pretrain_per_class = 2000;
     c.finetune_scan_stride = 8;

@@ -28,7 +28,10 @@ struct FusionTrainConfig {
   int batch = 32;               // sequences per mini-batch
   int segment = 50;             // truncated BPTT: steps per unrolled segment
   float clip_grad_norm = 5.0f;  // 0: off
-  bool class_weights = true;    // inverse-frequency weights of the targets in the loss
+  // Inverse-frequency weights of the targets in the loss. Off by default, as
+  // in the paper (plain NLL): with them the LSTM trades background precision
+  // for object recall (docs/DESIGN.md, "Fusion training").
+  bool class_weights = false;
   bool random_start = true;     // each sequence from a random start point (else from 0)
   // The training MNTD: the state resets when a sequence's gap between two
   // observations exceeds it. The paper trains with MNTD = infinity (off).
