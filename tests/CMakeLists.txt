@@ -64,3 +64,5 @@ set_tests_properties(cli_crash_resume_train PROPERTIES ENVIRONMENT "OMP_WAIT_POL
 add_test(NAME cli_bad_input COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/bad_input.sh $<TARGET_FILE:roctomap>)
 add_test(NAME cli_experiment_tiny COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/experiment_tiny.sh $<TARGET_FILE:roctomap>)
 set_tests_properties(cli_bad_input cli_experiment_tiny PROPERTIES ENVIRONMENT "OMP_WAIT_POLICY=PASSIVE" TIMEOUT 900)
+add_test(NAME cli_crash_resume_infer COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/crash_resume_infer.sh $<TARGET_FILE:roctomap> 3)
+set_tests_properties(cli_crash_resume_infer PROPERTIES ENVIRONMENT "OMP_WAIT_POLICY=PASSIVE" TIMEOUT 600)

@@ -17,7 +17,7 @@ struct InferOptions {
   std::string data, days = "all", out, model, detector, fusion, fusion_type = "nap", mntd = "1d", load_map;
   double resolution = 0.4, max_range = 60.0, retention = 300.0;
   size_t scan_stride = 1;
-  bool exports = true, progress = true;
+  bool exports = true, progress = true, resume = false;
   bool set_resolution = false, set_max_range = false, set_retention = false, set_fusion_type = false, set_mntd = false;
 };
 
@@ -66,6 +66,7 @@ void run_infer_command(const InferOptions& o) {
   cfg.scan_stride = o.scan_stride;
   cfg.load_map = o.load_map;
   cfg.progress = o.progress;
+  cfg.resume = o.resume;
   pipeline::MapOutput out{mapping::fusion_type_name(map.fusion), map, o.out, true, o.exports};
   spdlog::info("mapping {} day(s) of {} with {} fusion (MNTD {}) into {}", cfg.days.size(), o.data,
                out.name, map.mntd.str(), o.out);
@@ -84,8 +85,8 @@ void add_infer(CLI::App& app) {
       "infer",
       "Build the semantic map of the listed days in order: detection, occupancy, per-cell pooling and\n"
       "fusion (Nap-LSTM, LSTM without napping, or Bayesian update). Writes per day OUT/days/SS/cells.ply\n"
-      "and bev.png, and at the end map.h5 (load it with --load-map to continue), map.ot (octovis),\n"
-      "map.ply and timing.csv");
+      "and bev.png and the map so far, map.h5 (load it with --load-map to continue with later days, or\n"
+      "--resume an interrupted run), and at the end map.ot (octovis), map.ply and timing.csv");
   cmd->add_option("--data", o->data, "SemanticKITTI-layout dataset root")->required()->check(CLI::ExistingDirectory);
   cmd->add_option("--days", o->days, "Days (sequences) in order: 08-14, 01,03, all")->capture_default_str();
   cmd->add_option("--out", o->out, "Output folder")->required();
@@ -102,6 +103,8 @@ void add_infer(CLI::App& app) {
       ->capture_default_str()->check(CLI::NonNegativeNumber);
   cmd->add_option("--scan-stride", o->scan_stride, "Map every k-th scan")->capture_default_str()->check(CLI::PositiveNumber);
   cmd->add_flag("!--no-exports", o->exports, "Write only the per-day cells and map.h5 (no PNG, .ot, map.ply)");
+  cmd->add_flag("--resume", o->resume,
+                "Continue an interrupted run from OUT/map.h5 and OUT/progress.json (saved after every day)");
   cmd->add_flag("!--quiet", o->progress, "No progress bar");
   cmd->callback([o, cmd] {
     o->set_resolution = cmd->count("--resolution") > 0;

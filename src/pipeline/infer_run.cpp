@@ -6,7 +6,9 @@
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
 #include <memory>
+#include <nlohmann/json.hpp>
 #include <stdexcept>
 
 #include "mapping/map_export.hpp"
@@ -41,11 +43,53 @@ void take_occupancy(std::vector<mapping::CellView>& cells, const mapping::Semant
   }
 }
 
+void write_file(const std::string& path, const std::string& text) {
+  nn::AtomicWrite w(path);
+  std::FILE* f = std::fopen(w.temp().c_str(), "wb");
+  const bool ok = f && std::fwrite(text.data(), 1, text.size(), f) == text.size();
+  const bool closed = f && std::fclose(f) == 0;
+  if (!ok || !closed) throw std::runtime_error(path + ": cannot write");
+  w.commit();
+}
+
+std::string read_file(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+}
+
+// OUT/progress.json of an interrupted run, or an empty object.
+nlohmann::json read_progress(const std::string& out_dir) {
+  const std::string path = (fs::path(out_dir) / "progress.json").string();
+  if (!fs::exists(path)) return nlohmann::json::object();
+  try {
+    nlohmann::json j = nlohmann::json::parse(read_file(path));
+    if (!j.contains("days_done") || !j.contains("next_frame")) throw std::runtime_error("incomplete");
+    return j;
+  } catch (const std::exception& e) {
+    throw data::DataError(path, std::string("not a progress file of roctomap infer: ") + e.what());
+  }
+}
+
 }  // namespace
 
 InferSummary run_infer(const InferConfig& config, const mapping::Detector& detector, const nn::FusionLstm* lstm,
                        const std::vector<MapOutput>& outputs) {
   if (outputs.empty()) throw std::invalid_argument("run_infer: no map to build");
+  // Resume: the days already in the saved maps (the same for every output).
+  std::vector<std::string> days = config.days;
+  std::vector<std::string> days_done;
+  int64_t resume_frame = -1;
+  if (config.resume) {
+    const nlohmann::json p = read_progress(outputs[0].out_dir);
+    if (!p.empty()) {
+      days_done = p["days_done"].get<std::vector<std::string>>();
+      resume_frame = p["next_frame"].get<int64_t>();
+      if (days_done.size() > days.size() || !std::equal(days_done.begin(), days_done.end(), days.begin()))
+        throw std::invalid_argument("--resume: " + outputs[0].out_dir + " holds days that are not the first of --days");
+      days.erase(days.begin(), days.begin() + static_cast<std::ptrdiff_t>(days_done.size()));
+    }
+  }
+  const bool resuming = resume_frame >= 0;
   std::vector<std::unique_ptr<mapping::SemanticMap>> maps;
   for (size_t m = 0; m < outputs.size(); ++m) {
     const MapOutput& out = outputs[m];
@@ -53,10 +97,16 @@ InferSummary run_infer(const InferConfig& config, const mapping::Detector& detec
       throw std::invalid_argument("map '" + out.name + "': " + mapping::fusion_type_name(out.config.fusion) +
                                   " fusion needs fusion weights (an LSTM)");
     }
+    if (config.resume && !out.save_map)
+      throw std::invalid_argument("map '" + out.name + "' is not saved, so its run cannot resume");
     std::error_code ec;
     fs::create_directories(fs::path(out.out_dir) / "days", ec);
     if (ec) throw std::runtime_error(out.out_dir + ": cannot create the output folder: " + ec.message());
-    if (m == 0 && !config.load_map.empty()) {
+    const std::string saved = (fs::path(out.out_dir) / "map.h5").string();
+    if (resuming) {
+      maps.push_back(mapping::SemanticMap::load(saved, lstm));
+      spdlog::info("resuming {} after day {} ({} cells)", out.out_dir, days_done.back(), maps.back()->num_cells());
+    } else if (m == 0 && !config.load_map.empty()) {
       maps.push_back(mapping::SemanticMap::load(config.load_map, lstm));
       spdlog::info("continuing the map {} ({} cells)", config.load_map, maps.back()->num_cells());
     } else {
@@ -69,10 +119,13 @@ InferSummary run_infer(const InferConfig& config, const mapping::Detector& detec
   mapping::MapRunConfig run;
   run.scan_stride = config.scan_stride;
   for (const mapping::CellView& c : first.cells()) run.first_frame = std::max(run.first_frame, c.last_frame + 1);
+  if (resuming) run.first_frame = resume_frame;
 
-  std::string timing =
-      "day,scan,frame,points,clusters,ground_ms,cluster_ms,network_ms,transform_ms,insert_ms,pooling_ms,"
-      "fusion_ms,total_ms,observed_cells,map_cells\n";
+  const std::string timing_path = (fs::path(outputs[0].out_dir) / "timing.csv").string();
+  std::string timing = resuming && fs::exists(timing_path)
+                           ? read_file(timing_path)
+                           : "day,scan,frame,points,clusters,ground_ms,cluster_ms,network_ms,transform_ms,insert_ms,"
+                             "pooling_ms,fusion_ms,total_ms,observed_cells,map_cells\n";
   std::vector<double> ground, cluster, network, insert, pooling, fusion, total;
   InferSummary summary;
   summary.day_cells.resize(maps.size());
@@ -128,25 +181,30 @@ InferSummary run_infer(const InferConfig& config, const mapping::Detector& detec
       }
     }
   };
-  mapping::map_days(config.data_root, config.days, detector, first, run, cb);
+  // After every day: its map saved atomically, then the progress that names it.
+  const auto day_exports = cb.day_end;
+  cb.day_end = [&](const mapping::DayInfo& day) {
+    day_exports(day);
+    days_done.push_back(day.name);
+    write_file(timing_path, timing);
+    for (size_t m = 0; m < maps.size(); ++m) {
+      if (!outputs[m].save_map) continue;
+      maps[m]->save((fs::path(outputs[m].out_dir) / "map.h5").string());
+      const nlohmann::json progress = {{"days_done", days_done},
+                                       {"next_frame", day.first_frame + static_cast<int64_t>(day.scans)}};
+      write_file((fs::path(outputs[m].out_dir) / "progress.json").string(), progress.dump(2) + "\n");
+    }
+  };
+  if (!days.empty()) mapping::map_days(config.data_root, days, detector, first, run, cb);
 
   summary.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
   summary.median = {median(ground), median(cluster), median(network), median(insert),
                     median(pooling), median(fusion), median(total)};
-  {
-    const std::string path = (fs::path(outputs[0].out_dir) / "timing.csv").string();
-    nn::AtomicWrite w(path);
-    std::FILE* f = std::fopen(w.temp().c_str(), "wb");
-    const bool ok = f && std::fwrite(timing.data(), 1, timing.size(), f) == timing.size();
-    if (f) std::fclose(f);
-    if (!ok) throw std::runtime_error(path + ": cannot write");
-    w.commit();
-  }
+  write_file(timing_path, timing);
   for (size_t m = 0; m < maps.size(); ++m) {
     const fs::path dir(outputs[m].out_dir);
     summary.map_cells.push_back(maps[m]->num_cells());
     summary.map_bytes.push_back(maps[m]->memory_bytes());
-    if (outputs[m].save_map) maps[m]->save((dir / "map.h5").string());
     if (outputs[m].write_exports) {
       std::vector<mapping::CellView> cells = maps[m]->cells();
       if (m > 0) take_occupancy(cells, first);

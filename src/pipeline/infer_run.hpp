@@ -11,7 +11,10 @@
 //   OUT/days/SS/cells.ply   the day's predicted map: cells observed that day,
 //                           with label and class probabilities (+ .json side file)
 //   OUT/days/SS/bev.png     its bird's-eye view
-//   OUT/map.h5              the whole map at the end (load it to continue)
+//   OUT/map.h5              the whole map, saved (atomically) at the end of every
+//                           day (load it to continue with later days)
+//   OUT/progress.json       written after each day's map.h5: the days it holds
+//                           and the next frame; --resume continues from it
 //   OUT/map.ot              ColorOcTree of the occupied cells, coloured by class (octovis)
 //   OUT/map.ply             occupied cell centres with label and probabilities
 //   OUT/timing.csv          per-scan stage timings (first map's folder)
@@ -38,6 +41,12 @@ struct InferConfig {
   std::vector<std::string> days;
   size_t scan_stride = 1;
   std::string load_map;  // the first map continues from this saved map ("" = a new map)
+  // Continue an interrupted run: the maps saved at the end of the last
+  // finished day (OUT/map.h5 and OUT/progress.json of every output) are
+  // loaded and the days they hold are skipped. A day is either wholly in a
+  // saved map or not at all, so nothing is counted twice. Every output must
+  // save its map.
+  bool resume = false;
   bool progress = true;
 };
 
