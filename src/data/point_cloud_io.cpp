@@ -1,6 +1,7 @@
 #include "data/point_cloud_io.hpp"
 
 #include <pcl/PCLPointCloud2.h>
+#include <pcl/common/io.h>
 #include <pcl/console/print.h>
 #include <pcl/conversions.h>
 #include <pcl/exceptions.h>
@@ -102,6 +103,27 @@ bool write_ascii_ply(const std::string& path, const Scan& scan, int digits) {
   return static_cast<bool>(f);
 }
 
+// The blob's geometry must describe its data exactly before PCL's
+// conversions index into it (they trust width, height and the steps; a file
+// with HEIGHT 0 and data, for one, made them read out of bounds).
+void check_layout(const std::string& path, const pcl::PCLPointCloud2& blob) {
+  const uint64_t points = uint64_t{blob.width} * blob.height;
+  if (points > (uint64_t{1} << 32)) throw DataError(path, "point cloud claims more than 2^32 points");
+  if (points > 0 && blob.point_step == 0) throw DataError(path, "point cloud has points of zero size");
+  if (uint64_t{blob.row_step} != uint64_t{blob.width} * blob.point_step)
+    throw DataError(path, "point cloud row size does not match its width and point size");
+  if (blob.data.size() != points * blob.point_step)
+    throw DataError(path, "point cloud data (" + std::to_string(blob.data.size()) + " bytes) does not match " +
+                              std::to_string(blob.width) + " x " + std::to_string(blob.height) + " points of " +
+                              std::to_string(blob.point_step) + " bytes");
+  for (const pcl::PCLPointField& f : blob.fields) {
+    const int size = pcl::getFieldSize(f.datatype);
+    if (size == 0) throw DataError(path, "point cloud field '" + f.name + "' has an unknown type");
+    if (uint64_t{f.offset} + uint64_t(size) * std::max<uint32_t>(f.count, 1) > blob.point_step)
+      throw DataError(path, "point cloud field '" + f.name + "' lies outside the point");
+  }
+}
+
 }  // namespace
 
 Scan read_point_cloud(const std::string& path, const PointCloudReadOptions& options) {
@@ -119,6 +141,7 @@ Scan read_point_cloud(const std::string& path, const PointCloudReadOptions& opti
   if (rc < 0) throw DataError(path, "corrupt or unreadable point cloud file");
   if (!has_field(blob, "x") || !has_field(blob, "y") || !has_field(blob, "z"))
     throw DataError(path, "point cloud has no x, y, z fields");
+  check_layout(path, blob);
 
   pcl::PointCloud<pcl::PointXYZ> xyz;
   pcl::fromPCLPointCloud2(blob, xyz);

@@ -134,6 +134,15 @@ TEST_F(PointCloudIo, BadFiles) {
                                       "HEIGHT 1\nPOINTS 3\nDATA ascii\n1 2 3\n4 5\n";
   expect_data_error([&] { read_point_cloud(path("short.pcd")); }, "short.pcd", "corrupt");
 
+  // Found by fuzz_point_cloud: PCL reads this header (HEIGHT 0, sizes and
+  // types that disagree) with two points of data, and its conversion then
+  // indexed out of bounds; the blob's geometry is checked first now.
+  static const char kHeight0[] =
+      "# .PCD v0.7\nVERSION 0.7\nFIELDS x y z label\nSIZE 5 4 4 4\nTYPE F F F \xd5\nCOUNT 1 1 1"
+      "\0\0\0\xfd 2\nWIDTH 2\nHEIGHT 0\nVIEWPOINT 0 0 0 1 0 0 0\x02POINTS 2\nDATA ascii\n1 2 3 0\n4 5 6 1\n";
+  std::ofstream(path("height0.pcd"), std::ios::binary) << std::string(kHeight0, sizeof kHeight0 - 1);
+  EXPECT_THROW(read_point_cloud(path("height0.pcd")), roctomap::data::DataError);
+
   // A binary file cut in half.
   for (const char* name : {"cut.pcd", "cut.ply"}) {
     const std::string p = path(name);
