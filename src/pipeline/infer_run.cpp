@@ -9,6 +9,7 @@
 #include <fstream>
 #include <memory>
 #include <nlohmann/json.hpp>
+#include <sstream>
 #include <stdexcept>
 
 #include "mapping/map_export.hpp"
@@ -102,7 +103,8 @@ InferSummary run_infer(const InferConfig& config, const mapping::Detector& detec
     std::error_code ec;
     fs::create_directories(fs::path(out.out_dir) / "days", ec);
     if (ec) throw std::runtime_error(out.out_dir + ": cannot create the output folder: " + ec.message());
-    const std::string saved = (fs::path(out.out_dir) / "map.h5").string();
+    const std::string saved =
+        (fs::path(out.out_dir) / read_progress(out.out_dir).value("map", std::string("map.h5"))).string();
     if (resuming) {
       maps.push_back(mapping::SemanticMap::load(saved, lstm));
       spdlog::info("resuming {} after day {} ({} cells)", out.out_dir, days_done.back(), maps.back()->num_cells());
@@ -122,10 +124,20 @@ InferSummary run_infer(const InferConfig& config, const mapping::Detector& detec
   if (resuming) run.first_frame = resume_frame;
 
   const std::string timing_path = (fs::path(outputs[0].out_dir) / "timing.csv").string();
-  std::string timing = resuming && fs::exists(timing_path)
-                           ? read_file(timing_path)
-                           : "day,scan,frame,points,clusters,ground_ms,cluster_ms,network_ms,transform_ms,insert_ms,"
-                             "pooling_ms,fusion_ms,total_ms,observed_cells,map_cells\n";
+  std::string timing =
+      "day,scan,frame,points,clusters,ground_ms,cluster_ms,network_ms,transform_ms,insert_ms,"
+      "pooling_ms,fusion_ms,total_ms,observed_cells,map_cells\n";
+  if (resuming && fs::exists(timing_path)) {
+    // timing.csv is written before progress.json: keep the rows of the days
+    // the saved map holds (a run killed in between wrote the next day's too).
+    std::istringstream in(read_file(timing_path));
+    std::string line;
+    std::getline(in, line);  // header
+    while (std::getline(in, line)) {
+      const std::string day = line.substr(0, line.find(','));
+      if (std::find(days_done.begin(), days_done.end(), day) != days_done.end()) timing += line + "\n";
+    }
+  }
   std::vector<double> ground, cluster, network, insert, pooling, fusion, total;
   InferSummary summary;
   summary.day_cells.resize(maps.size());
@@ -187,12 +199,20 @@ InferSummary run_infer(const InferConfig& config, const mapping::Detector& detec
     day_exports(day);
     days_done.push_back(day.name);
     write_file(timing_path, timing);
+    // The map of each day gets its own file and progress.json, written after
+    // it, is what names the current one: a run killed between the two finds
+    // the previous day's map and progress together.
     for (size_t m = 0; m < maps.size(); ++m) {
       if (!outputs[m].save_map) continue;
-      maps[m]->save((fs::path(outputs[m].out_dir) / "map.h5").string());
+      const fs::path dir(outputs[m].out_dir);
+      const std::string previous = read_progress(dir.string()).value("map", std::string());
+      const std::string name = "map_day" + day.name + ".h5";
+      maps[m]->save((dir / name).string());
       const nlohmann::json progress = {{"days_done", days_done},
-                                       {"next_frame", day.first_frame + static_cast<int64_t>(day.scans)}};
-      write_file((fs::path(outputs[m].out_dir) / "progress.json").string(), progress.dump(2) + "\n");
+                                       {"next_frame", day.first_frame + static_cast<int64_t>(day.scans)},
+                                       {"map", name}};
+      write_file((dir / "progress.json").string(), progress.dump(2) + "\n");
+      if (!previous.empty() && previous != name) fs::remove(dir / previous);
     }
   };
   if (!days.empty()) mapping::map_days(config.data_root, days, detector, first, run, cb);
@@ -201,6 +221,23 @@ InferSummary run_infer(const InferConfig& config, const mapping::Detector& detec
   summary.median = {median(ground), median(cluster), median(network), median(insert),
                     median(pooling), median(fusion), median(total)};
   write_file(timing_path, timing);
+  // The last day's map becomes map.h5 (a hard link, then the progress, then
+  // the day's name goes: a kill at any point leaves progress.json naming a file
+  // that exists).
+  for (size_t m = 0; m < maps.size(); ++m) {
+    if (!outputs[m].save_map) continue;
+    const fs::path dir(outputs[m].out_dir);
+    nlohmann::json progress = read_progress(dir.string());
+    const std::string name = progress.value("map", std::string());
+    if (name.empty() || name == "map.h5") continue;
+    fs::remove(dir / "map.h5");
+    std::error_code ec;
+    fs::create_hard_link(dir / name, dir / "map.h5", ec);
+    if (ec) fs::copy_file(dir / name, dir / "map.h5", fs::copy_options::overwrite_existing);
+    progress["map"] = "map.h5";
+    write_file((dir / "progress.json").string(), progress.dump(2) + "\n");
+    fs::remove(dir / name);
+  }
   for (size_t m = 0; m < maps.size(); ++m) {
     const fs::path dir(outputs[m].out_dir);
     summary.map_cells.push_back(maps[m]->num_cells());
