@@ -142,6 +142,9 @@ Scan read_point_cloud(const std::string& path, const PointCloudReadOptions& opti
   if (!has_field(blob, "x") || !has_field(blob, "y") || !has_field(blob, "z"))
     throw DataError(path, "point cloud has no x, y, z fields");
   check_layout(path, blob);
+  // No points: an empty scan. (PCL's conversions take &cloud[0] of the empty
+  // cloud, which the second fuzz finding showed.)
+  if (uint64_t{blob.width} * blob.height == 0) return Scan{};
 
   pcl::PointCloud<pcl::PointXYZ> xyz;
   pcl::fromPCLPointCloud2(blob, xyz);
