@@ -1,6 +1,7 @@
 // The Recurrent-OctoMap (Sec. III-C, III-D): occupancy, Eq. 7 pooling, fusion,
 // and the map's HDF5 file (layout in docs/DESIGN.md, "Semantic map").
 #include "mapping/semantic_map.hpp"
+#include "nn/hdf5_handle.hpp"
 
 #include <hdf5.h>
 
@@ -60,58 +61,8 @@ nn::Tensor front_rows(nn::Tensor& flat, int64_t rows, int64_t cols) {
 
 // ---------------------------------------------------------------- HDF5 plumbing
 
-// HDF5's own error printing is off for the scope: every failure becomes a
-// DataError (reading) or std::runtime_error (writing) naming the file.
-class QuietHdf5 {
- public:
-  QuietHdf5() {
-    H5Eget_auto2(H5E_DEFAULT, &func_, &data_);
-    H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
-  }
-  ~QuietHdf5() {
-    H5Eclear2(H5E_DEFAULT);
-    H5Eset_auto2(H5E_DEFAULT, func_, data_);
-  }
-  QuietHdf5(const QuietHdf5&) = delete;
-  QuietHdf5& operator=(const QuietHdf5&) = delete;
-
- private:
-  H5E_auto2_t func_ = nullptr;
-  void* data_ = nullptr;
-};
-
-class Handle {
- public:
-  using Closer = herr_t (*)(hid_t);
-  Handle() = default;
-  Handle(hid_t id, Closer close) : id_(id), close_(close) {}
-  Handle(Handle&& o) noexcept : id_(std::exchange(o.id_, -1)), close_(o.close_) {}
-  Handle& operator=(Handle&& o) noexcept {
-    if (this != &o) {
-      reset();
-      id_ = std::exchange(o.id_, -1);
-      close_ = o.close_;
-    }
-    return *this;
-  }
-  Handle(const Handle&) = delete;
-  Handle& operator=(const Handle&) = delete;
-  ~Handle() { reset(); }
-  hid_t get() const { return id_; }
-  herr_t close() {
-    const herr_t r = id_ >= 0 ? close_(id_) : 0;
-    id_ = -1;
-    return r;
-  }
-
- private:
-  void reset() {
-    if (id_ >= 0) close_(id_);
-    id_ = -1;
-  }
-  hid_t id_ = -1;
-  Closer close_ = nullptr;
-};
+using nn::Handle;
+using nn::QuietHdf5;
 
 // An open file and the path every message names.
 struct H5File {

@@ -1,4 +1,5 @@
 #include "nn/weights_io.hpp"
+#include "nn/hdf5_handle.hpp"
 
 #include <hdf5.h>
 
@@ -19,58 +20,7 @@ namespace {
 static_assert(std::endian::native == std::endian::little, "the checksum is defined over little-endian float32 bytes");
 
 // ---------------------------------------------------------------- HDF5 plumbing
-
-// Turns HDF5's own error printing off for the scope (every failure becomes a
-// WeightsError instead) and restores the previous handler after.
-class QuietHdf5 {
- public:
-  QuietHdf5() {
-    H5Eget_auto2(H5E_DEFAULT, &func_, &data_);
-    H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
-  }
-  ~QuietHdf5() {
-    H5Eclear2(H5E_DEFAULT);
-    H5Eset_auto2(H5E_DEFAULT, func_, data_);
-  }
-  QuietHdf5(const QuietHdf5&) = delete;
-  QuietHdf5& operator=(const QuietHdf5&) = delete;
-
- private:
-  H5E_auto2_t func_ = nullptr;
-  void* data_ = nullptr;
-};
-
-// One HDF5 id and the function that closes it.
-class Handle {
- public:
-  using Closer = herr_t (*)(hid_t);
-  Handle() = default;
-  Handle(hid_t id, Closer close) : id_(id), close_(close) {}
-  Handle(Handle&& o) noexcept : id_(std::exchange(o.id_, -1)), close_(o.close_) {}
-  Handle& operator=(Handle&& o) noexcept {
-    if (this != &o) {
-      reset();
-      id_ = std::exchange(o.id_, -1);
-      close_ = o.close_;
-    }
-    return *this;
-  }
-  ~Handle() { reset(); }
-  hid_t get() const { return id_; }
-  herr_t close() {
-    const herr_t r = id_ >= 0 ? close_(id_) : 0;
-    id_ = -1;
-    return r;
-  }
-
- private:
-  void reset() {
-    if (id_ >= 0) close_(id_);
-    id_ = -1;
-  }
-  hid_t id_ = -1;
-  Closer close_ = nullptr;
-};
+// (Handle and QuietHdf5: nn/hdf5_handle.hpp)
 
 herr_t innermost_error(unsigned n, const H5E_error2_t* e, void* out) {
   if (n == 0 && e->desc && *e->desc) *static_cast<std::string*>(out) = e->desc;

@@ -1,4 +1,5 @@
 #include "train/observations.hpp"
+#include "nn/hdf5_handle.hpp"
 
 #include <hdf5.h>
 #include <spdlog/spdlog.h>
@@ -38,38 +39,8 @@ bool is_object(int32_t label) { return label == kCar || label == kPedestrian || 
 
 // ------------------------------------------------------------- HDF5 plumbing
 
-class QuietHdf5 {
- public:
-  QuietHdf5() {
-    H5Eget_auto2(H5E_DEFAULT, &func_, &data_);
-    H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
-  }
-  ~QuietHdf5() {
-    H5Eclear2(H5E_DEFAULT);
-    H5Eset_auto2(H5E_DEFAULT, func_, data_);
-  }
-
- private:
-  H5E_auto2_t func_ = nullptr;
-  void* data_ = nullptr;
-};
-
-class Handle {
- public:
-  using Closer = herr_t (*)(hid_t);
-  Handle(hid_t id, Closer close) : id_(id), close_(close) {}
-  Handle(const Handle&) = delete;
-  Handle& operator=(const Handle&) = delete;
-  ~Handle() {
-    if (id_ >= 0) close_(id_);
-  }
-  hid_t get() const { return id_; }
-  bool ok() const { return id_ >= 0; }
-
- private:
-  hid_t id_;
-  Closer close_;
-};
+using nn::Handle;
+using nn::QuietHdf5;
 
 struct H5File {
   std::string path;  // named by every error
