@@ -24,6 +24,13 @@ foreach(src ${ROCTOMAP_TEST_SOURCES})
                        PROPERTIES ENVIRONMENT "OMP_WAIT_POLICY=PASSIVE")
 endforeach()
 
+# Our PCD / PLY readers are compared with PCL's.
+if(TARGET test_point_cloud_parse)
+  target_include_directories(test_point_cloud_parse PRIVATE ${PCL_INCLUDE_DIRS})
+  target_compile_definitions(test_point_cloud_parse PRIVATE ${PCL_DEFINITIONS})
+  target_link_libraries(test_point_cloud_parse PRIVATE ${PCL_LIBRARIES})
+endif()
+
 if(ROCTOMAP_TSAN)
   return()  # the engine's unit tests only
 endif()
@@ -60,7 +67,8 @@ set_tests_properties(cli_simulate_groundtruth_tiny PROPERTIES ENVIRONMENT "OMP_W
 add_test(NAME cli_smoke_eval_detector COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/smoke_eval_detector.sh $<TARGET_FILE:roctomap> ${PROJECT_SOURCE_DIR}/../shared/data/kitti_object/training)
 set_tests_properties(cli_smoke_eval_detector PROPERTIES ENVIRONMENT "OMP_WAIT_POLICY=PASSIVE" TIMEOUT 300)
 add_test(NAME cli_crash_resume_train COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/crash_resume_train.sh $<TARGET_FILE:roctomap> 3)
-set_tests_properties(cli_crash_resume_train PROPERTIES ENVIRONMENT "OMP_WAIT_POLICY=PASSIVE")
+add_test(NAME cli_crash_resume_train_fusion COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/crash_resume_train.sh $<TARGET_FILE:roctomap> 3 fusion)
+set_tests_properties(cli_crash_resume_train cli_crash_resume_train_fusion PROPERTIES ENVIRONMENT "OMP_WAIT_POLICY=PASSIVE")
 add_test(NAME cli_bad_input COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/bad_input.sh $<TARGET_FILE:roctomap>)
 add_test(NAME cli_experiment_tiny COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/experiment_tiny.sh $<TARGET_FILE:roctomap>)
 set_tests_properties(cli_bad_input cli_experiment_tiny PROPERTIES ENVIRONMENT "OMP_WAIT_POLICY=PASSIVE" TIMEOUT 900)

@@ -1,6 +1,7 @@
 #pragma once
-// PCD and PLY point clouds through PCL, chosen by the file extension
-// (.pcd, .ply; any case).
+// PCD and PLY point clouds, chosen by the file extension (.pcd, .ply; any
+// case): read by our own strict parsers (data/point_cloud_parse.hpp), written
+// through PCL.
 //
 // Fields: x, y, z (float), optional "intensity", optional "label". Labels in
 // files are our class ids (roctomap::Class, kIgnoreLabel = -1 stored as the

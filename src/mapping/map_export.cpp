@@ -342,7 +342,15 @@ std::vector<CellView> read_cells_ply(const std::string& path, double* resolution
   const Property *po = find("occupancy", false), *pt = find("last_time", false), *pf = find("last_frame", false),
                  *pn = find("observations", false);
 
-  // Body
+  // Body: the header's count is checked against the bytes present before
+  // anything is allocated for it.
+  const std::streamoff body_start = f.tellg();
+  f.seekg(0, std::ios::end);
+  const std::streamoff body_bytes = f.tellg() - body_start;
+  f.seekg(body_start);
+  if (stride == 0 || body_start < 0 || static_cast<uint64_t>(n) > static_cast<uint64_t>(body_bytes) / stride)
+    throw data::DataError(path, "truncated: " + std::to_string(n) + " cells of " + std::to_string(stride) +
+                                    " bytes announced, " + std::to_string(body_bytes) + " bytes present");
   std::vector<char> body(static_cast<size_t>(n) * stride);
   f.read(body.data(), static_cast<std::streamsize>(body.size()));
   if (static_cast<size_t>(f.gcount()) != body.size())

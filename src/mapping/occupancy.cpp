@@ -26,7 +26,11 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <cstring>
+#include <iterator>
+#include <sstream>
 #include <stdexcept>
+#include <string>
 
 namespace roctomap::mapping {
 namespace {
@@ -582,10 +586,67 @@ void OccupancyMap::write(std::ostream& tree_stream, std::vector<uint64_t>* keys,
   }
 }
 
+void check_tree_stream(const std::string& bytes) {
+  auto bad = [](const std::string& what) { throw std::runtime_error("not an OcTree stream: " + what); };
+  // The header, as AbstractOcTree::readHeader reads it.
+  static const std::string kFirst = "# Octomap OcTree file";
+  if (bytes.compare(0, kFirst.size(), kFirst) != 0) bad("no '" + kFirst + "' line");
+  size_t pos = bytes.find('\n');
+  std::string id;
+  long long size = -1;
+  double res = 0;
+  bool data = false;
+  while (!data) {
+    if (pos == std::string::npos) bad("the header has no 'data' line");
+    const size_t end = bytes.find('\n', pos + 1);
+    if (end == std::string::npos) bad("the header has no 'data' line");
+    std::istringstream line(bytes.substr(pos + 1, end - pos - 1));
+    pos = end;
+    std::string token;
+    if (!(line >> token) || token[0] == '#') continue;
+    if (token == "data") data = true;
+    else if (token == "id") line >> id;
+    else if (token == "size") line >> size;
+    else if (token == "res") line >> res;
+    else bad("unknown header token '" + token.substr(0, 20) + "'");
+    if (!line && !data) bad("the header's '" + token + "' line has no value");
+  }
+  if (id != "OcTree") bad("tree type '" + id.substr(0, 20) + "', not OcTree");
+  if (size < 0) bad("the header has no node count");
+  if (!(res > 0) || !std::isfinite(res)) bad("the resolution is not a positive number");
+  // The nodes, depth first, as OcTreeBaseImpl::readNodesRecurs reads them: a
+  // float log-odds and a byte of child flags each. libOctomap reads past the
+  // end (an uninitialised flag byte) and below the leaf depth without a check.
+  size_t p = pos + 1;
+  long long nodes = 0;
+  if (size > 0) {
+    std::vector<int> stack{0};  // depths of nodes still to read
+    while (!stack.empty()) {
+      const int depth = stack.back();
+      stack.pop_back();
+      if (bytes.size() - p < sizeof(float) + 1) bad("the node data end early");
+      float value;
+      std::memcpy(&value, bytes.data() + p, sizeof(float));
+      if (!std::isfinite(value)) bad("a node's log-odds are not finite");
+      const auto children = static_cast<unsigned char>(bytes[p + sizeof(float)]);
+      p += sizeof(float) + 1;
+      if (++nodes > size) bad("more nodes than the header's " + std::to_string(size));
+      if (children != 0 && depth == kTreeDepth) bad("a leaf at depth 16 has children");
+      for (int c = 0; c < 8; ++c)
+        if (children & (1u << c)) stack.push_back(depth + 1);
+    }
+  }
+  if (nodes != size) bad(std::to_string(nodes) + " nodes, the header says " + std::to_string(size));
+  if (p != bytes.size()) bad(std::to_string(bytes.size() - p) + " bytes after the last node");
+}
+
 void OccupancyMap::read(std::istream& tree_stream, const std::vector<uint64_t>& keys,
                         const std::vector<double>& times) {
   if (keys.size() != times.size()) throw std::invalid_argument("OccupancyMap::read: keys and times differ in size");
-  std::unique_ptr<octomap::AbstractOcTree> t(octomap::AbstractOcTree::read(tree_stream));
+  const std::string bytes{std::istreambuf_iterator<char>(tree_stream), std::istreambuf_iterator<char>()};
+  check_tree_stream(bytes);
+  std::istringstream in(bytes);
+  std::unique_ptr<octomap::AbstractOcTree> t(octomap::AbstractOcTree::read(in));
   auto* tree = dynamic_cast<octomap::OcTree*>(t.get());
   if (!tree) throw std::runtime_error("OccupancyMap::read: the stream holds no OcTree");
   t.release();

@@ -46,6 +46,13 @@ struct ScanInsertion {
   double raycast_ms = 0, update_ms = 0;
 };
 
+// Checks that bytes are one whole OcTree .ot stream (OctoMap's header, id
+// OcTree, then exactly the header's number of nodes, none below depth 16,
+// finite log-odds, nothing after the last node) before libOctomap parses it:
+// its reader recurses on an uninitialised byte at the end of a truncated
+// stream. std::runtime_error saying what is wrong.
+void check_tree_stream(const std::string& bytes);
+
 class OccupancyMap {
  public:
   explicit OccupancyMap(const OccupancyConfig& config = {});
@@ -71,6 +78,7 @@ class OccupancyMap {
   // lossless; writeBinary would keep only free/occupied bits) and the
   // retention times as packed keys and times.
   void write(std::ostream& tree_stream, std::vector<uint64_t>* keys, std::vector<double>* times) const;
+  // read() checks the stream with check_tree_stream() first.
   void read(std::istream& tree_stream, const std::vector<uint64_t>& keys, const std::vector<double>& times);
 
   static uint64_t pack(const octomap::OcTreeKey& k) {

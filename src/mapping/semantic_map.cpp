@@ -235,9 +235,12 @@ void state_rows(const H5File& f, hid_t dataset, hsize_t begin, hsize_t count, hs
   if (write)
     check(H5Dwrite(dataset, H5T_NATIVE_FLOAT, mem_space.get(), file_space.get(), H5P_DEFAULT, block), f,
           "cannot write dataset /cells/state");
-  else
+  else {
     check(H5Dread(dataset, H5T_NATIVE_FLOAT, mem_space.get(), file_space.get(), H5P_DEFAULT, block), f,
           "cannot read dataset /cells/state (truncated or damaged)");
+    for (hsize_t i = 0; i < mem_dims[0]; ++i)
+      if (!std::isfinite(block[i])) fail(f, "the LSTM state of cell " + std::to_string(begin + i / (2 * L * H)) + " is not finite");
+  }
 }
 
 }  // namespace
@@ -569,6 +572,10 @@ std::unique_ptr<SemanticMap> SemanticMap::load(const std::string& path, const nn
   std::vector<double> retention_times(r);
   read_dataset(f, "/occupancy/retention_keys", H5T_INTEGER, 8, H5T_NATIVE_UINT64, {r}, retention_keys.data());
   read_dataset(f, "/occupancy/retention_times", H5T_FLOAT, 8, H5T_NATIVE_DOUBLE, {r}, retention_times.data());
+  for (size_t i = 0; i < r; ++i) {
+    if (retention_keys[i] >> 48) fail(f, "retention key " + std::to_string(retention_keys[i]) + " is not an OcTree key");
+    if (!std::isfinite(retention_times[i])) fail(f, "a retention time is not finite");
+  }
   try {
     std::istringstream in(tree);
     map->occupancy_.read(in, retention_keys, retention_times);
@@ -592,6 +599,12 @@ std::unique_ptr<SemanticMap> SemanticMap::load(const std::string& path, const nn
   CellStore& s = map->impl_->store;
   s.reserve(n);
   for (uint32_t i = 0; i < n; ++i) {
+    if (keys[i] >> 48) fail(f, "cell key " + std::to_string(keys[i]) + " is not an OcTree key");
+    for (int k = 0; k < kClasses; ++k)
+      if (!(probs[i * kClasses + k] >= 0.0f && probs[i * kClasses + k] <= 1.0f))
+        fail(f, "the class probabilities of cell " + std::to_string(i) + " are not in [0, 1]");
+    if (!std::isfinite(last_time[i]) || observations[i] < 0)
+      fail(f, "cell " + std::to_string(i) + " has a non-finite time or a negative observation count");
     if (s.find_or_add(keys[i]) != i) fail(f, "cell key " + std::to_string(keys[i]) + " appears twice");
     std::copy(probs.begin() + i * kClasses, probs.begin() + (i + 1) * kClasses, s.probs(i));
     s.last_time(i) = last_time[i];

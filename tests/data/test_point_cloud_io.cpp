@@ -1,4 +1,4 @@
-// PCD and PLY through PCL: round trips with and without labels, ASCII and
+// PCD and PLY (our readers, PCL's writers): round trips with and without labels, ASCII and
 // binary, raw labels through a class map, NaN points, and bad files.
 #include <gtest/gtest.h>
 #include <unistd.h>

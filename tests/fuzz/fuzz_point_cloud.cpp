@@ -1,4 +1,4 @@
-// PCD and PLY clouds (through PCL): the first byte picks the format.
+// PCD and PLY clouds (data/point_cloud_parse.hpp): the first byte picks the format.
 #include "data/point_cloud_io.hpp"
 #include "fuzz_common.hpp"
 

@@ -291,3 +291,56 @@ TEST(Occupancy, WriteReadRoundTrip) {
   back.insert(more[2].xyz.data(), more[2].xyz.size() / 3, more[2].origin, more[2].time, nullptr);
   expect_identical(back.tree(), map.tree(), "after one more scan");
 }
+
+// A damaged .ot stream is refused before libOctomap reads it (its reader
+// recurses on an uninitialised byte past the end of a truncated stream).
+TEST(Occupancy, DamagedTreeStreamsAreRefused) {
+  OccupancyConfig cfg;
+  const auto scans = simulated_day(2, 64, 5.0, 2);
+  OccupancyMap map(cfg);
+  for (const auto& s : scans) map.insert(s.xyz.data(), s.xyz.size() / 3, s.origin, s.time, nullptr);
+  std::stringstream ss;
+  std::vector<uint64_t> keys;
+  std::vector<double> times;
+  map.write(ss, &keys, &times);
+  const std::string good = ss.str();
+  EXPECT_NO_THROW(check_tree_stream(good));
+  const size_t data = good.find("data\n") + 5;
+  ASSERT_LT(data, good.size());
+
+  auto refused = [&](const std::string& bytes, const std::string& why, const char* what) {
+    try {
+      check_tree_stream(bytes);
+      ADD_FAILURE() << "accepted " << what;
+    } catch (const std::runtime_error& e) {
+      EXPECT_NE(std::string(e.what()).find(why), std::string::npos) << what << ": " << e.what();
+    }
+    std::istringstream in(bytes);
+    OccupancyMap m(cfg);
+    EXPECT_THROW(m.read(in, {}, {}), std::runtime_error) << what;
+  };
+  refused(good.substr(0, good.size() - 1), "end early", "a stream one byte short");
+  refused(good.substr(0, data + 7), "end early", "a stream cut in the second node");
+  refused(good + "x", "after the last node", "a byte after the last node");
+  refused("", "Octomap OcTree file", "an empty stream");
+  refused(good.substr(0, data - 5), "no 'data' line", "a header without data");
+  std::string other = good;
+  other.replace(other.find("id OcTree"), 9, "id OcTrez");
+  refused(other, "not OcTree", "another tree type");
+  std::string fewer = good;
+  const size_t s = fewer.find("size ");
+  fewer.replace(s, fewer.find('\n', s) - s, "size 3");
+  refused(fewer, "more nodes than", "a node count too small");
+  std::string nan = good;
+  const float q = std::numeric_limits<float>::quiet_NaN();
+  std::memcpy(nan.data() + data, &q, sizeof q);
+  refused(nan, "not finite", "NaN log-odds");
+  // A chain of single children 17 levels deep: below the leaf depth.
+  std::string deep = "# Octomap OcTree file\nid OcTree\nsize 18\nres 0.4\ndata\n";
+  for (int d = 0; d <= 17; ++d) {
+    const float v = 0.5f;
+    deep.append(reinterpret_cast<const char*>(&v), sizeof v);
+    deep.push_back(d < 17 ? '\x01' : '\x00');
+  }
+  refused(deep, "depth 16 has children", "a node below the leaf depth");
+}
