@@ -457,7 +457,7 @@ ParsedCloud parse_ply(const std::string& path) {
         pr.name = std::string(tok[4]);
       } else {
         ok = tok.size() == 3 && ply_scalar(tok[1], &pr.type);
-        pr.name = std::string(tok[2]);
+        if (ok) pr.name = std::string(tok[2]);
       }
       if (!ok) throw DataError(path, "corrupt PLY file: bad property line '" + clip(line) + "'");
       if (elements.back().props.size() >= kMaxFields) throw DataError(path, "corrupt PLY file: element with more than 256 properties");

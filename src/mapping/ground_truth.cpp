@@ -10,6 +10,7 @@
 #include <nlohmann/json.hpp>
 
 #include "data/point_cloud_io.hpp"
+#include "mapping/side_file.hpp"
 #include "nn/atomic_file.hpp"
 #include "train/classes.hpp"
 
@@ -200,19 +201,7 @@ void save_ground_truth(const std::string& path, const GroundTruthMap& map) {
 }
 
 GroundTruthMap load_ground_truth(const std::string& path, double expected_resolution) {
-  const std::string side_path = path + ".json";
-  std::ifstream f(side_path);
-  if (!f) throw data::DataError(side_path, "missing: a ground-truth map needs its side file with the resolution");
-  nlohmann::json side;
-  try {
-    side = nlohmann::json::parse(f);
-  } catch (const std::exception& e) {
-    throw data::DataError(side_path, std::string("not valid JSON: ") + e.what());
-  }
-  if (!side.contains("resolution") || !side["resolution"].is_number())
-    throw data::DataError(side_path, "no numeric 'resolution'");
-  const double res = side["resolution"];
-  if (!(res > 0)) throw data::DataError(side_path, "resolution must be positive");
+  const double res = read_resolution_side_file(path + ".json", "a ground-truth map");
   if (expected_resolution > 0 && std::abs(res - expected_resolution) > 1e-9)
     throw data::DataError(path, "ground truth at resolution " + std::to_string(res) + " m, the map uses " +
                                     std::to_string(expected_resolution) + " m");

@@ -13,6 +13,7 @@
 #include <unordered_set>
 
 #include "data/types.hpp"
+#include "mapping/side_file.hpp"
 #include "nn/atomic_file.hpp"
 #include "train/classes.hpp"
 
@@ -106,22 +107,6 @@ void write_side_file(const std::string& side_path, double resolution, size_t n) 
   f << side.dump(2) << '\n';
   f.close();
   if (!f) throw data::DataError(side_path, "write failed");
-}
-
-double read_side_file(const std::string& side_path) {
-  std::ifstream f(side_path);
-  if (!f) throw data::DataError(side_path, "missing: a cells file needs its side file with the resolution");
-  nlohmann::json side;
-  try {
-    side = nlohmann::json::parse(f);
-  } catch (const std::exception& e) {
-    throw data::DataError(side_path, std::string("not valid JSON: ") + e.what());
-  }
-  if (!side.contains("resolution") || !side["resolution"].is_number())
-    throw data::DataError(side_path, "no numeric 'resolution'");
-  const double res = side["resolution"];
-  if (!(res > 0)) throw data::DataError(side_path, "resolution must be positive");
-  return res;
 }
 
 // ------------------------------------------------------------------- BEV
@@ -287,7 +272,7 @@ void write_cells_ply(const std::string& path, const std::vector<CellView>& cells
 
 std::vector<CellView> read_cells_ply(const std::string& path, double* resolution) {
   if (!std::filesystem::exists(path)) throw data::DataError(path, "missing");
-  const double res = read_side_file(path + ".json");
+  const double res = read_resolution_side_file(path + ".json", "a cells file");
   std::ifstream f(path, std::ios::binary);
   if (!f) throw data::DataError(path, "cannot open");
   // Header

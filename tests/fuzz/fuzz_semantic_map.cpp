@@ -94,7 +94,7 @@ herr_t collect_attr(hid_t obj, const char* name, const H5A_info_t*, void* op) {
   return 0;
 }
 
-herr_t collect_dataset(hid_t root, const char* name, const H5O_info2_t* info, void* op) {
+herr_t collect_dataset(hid_t root, const char* name, const H5O_info_t* info, void* op) {
   if (info->type != H5O_TYPE_DATASET) return 0;
   auto* items = static_cast<std::vector<Item>*>(op);
   Item it;
@@ -131,7 +131,7 @@ const std::vector<Item>& valid_items() {
     const hid_t f = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
     if (f < 0) std::abort();
     H5Aiterate2(f, H5_INDEX_NAME, H5_ITER_INC, nullptr, collect_attr, &out);
-    H5Ovisit3(f, H5_INDEX_NAME, H5_ITER_INC, collect_dataset, &out, H5O_INFO_BASIC);
+    H5Ovisit2(f, H5_INDEX_NAME, H5_ITER_INC, collect_dataset, &out, H5O_INFO_BASIC);
     H5Fclose(f);
     std::remove(path.c_str());
     return out;

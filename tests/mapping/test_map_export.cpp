@@ -143,6 +143,12 @@ TEST_F(MapExportTest, CellsPlyRefusesBadFiles) {
   write_text(path("cells.ply.json"), R"({"resolution": 0.3})");
   expect_data_error([&] { read_cells_ply(path("cells.ply"), nullptr); }, path("cells.ply"), "not a cell centre");
 
+  // Resolutions OctoMap cannot use (its keys overflow), and one that is not a number.
+  for (const char* side : {R"({"resolution": 1e-300})", R"({"resolution": 1e300})", R"({"resolution": "0.4"})", "[]"}) {
+    write_text(path("cells.ply.json"), side);
+    expect_data_error([&] { read_cells_ply(path("cells.ply"), nullptr); }, path("cells.ply.json"), "resolution");
+  }
+
   write_cells_ply(path("twice.ply"), {some_cells()[1], some_cells()[1]}, kRes);
   expect_data_error([&] { read_cells_ply(path("twice.ply"), nullptr); }, path("twice.ply"), "appears twice");
 }

@@ -542,6 +542,59 @@ TEST_F(SemanticMapFile, RefusesBadFilesNamingThem) {
   EXPECT_EQ(SemanticMap::load(good, &m.lstm)->num_cells(), map.num_cells());
 }
 
+// A damaged value in an otherwise well-formed map file is refused naming the
+// cell, rather than loaded as a wrong map.
+// load() refuses `file` with a DataError naming it and saying `phrase`.
+void expect_refused(const std::string& file, const nn::FusionLstm* lstm, const std::string& phrase) {
+  try {
+    SemanticMap::load(file, lstm);
+    ADD_FAILURE() << "loaded " << file;
+  } catch (const data::DataError& e) {
+    EXPECT_EQ(e.path(), file);
+    EXPECT_NE(std::string(e.what()).find(phrase), std::string::npos) << e.what();
+  }
+}
+
+TEST_F(SemanticMapFile, RefusesDamagedValues) {
+  TinyLstm m;
+  SemanticMap map(SemanticMapConfig{}, &m.lstm);
+  const Scans s = make_scans(2, 23);
+  for (int i = 0; i < 2; ++i) map.integrate(s.scans[i], s.poses[i], s.detections[i], i, i);
+  const std::string good = path("good.h5");
+  map.save(good);
+  // Overwrites element 0 of a dataset in a copy of the good file.
+  auto damaged = [&](const std::string& name, const char* dataset, hid_t type, const void* value) {
+    const std::string p = path(name);
+    std::filesystem::copy_file(good, p);
+    const hid_t f = H5Fopen(p.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
+    const hid_t d = H5Dopen2(f, dataset, H5P_DEFAULT);
+    const hid_t space = H5Dget_space(d);
+    const hsize_t start[4] = {0, 0, 0, 0}, one[4] = {1, 1, 1, 1};
+    H5Sselect_hyperslab(space, H5S_SELECT_SET, start, nullptr, one, nullptr);
+    const hid_t mem = H5Screate(H5S_SCALAR);
+    EXPECT_GE(H5Dwrite(d, type, mem, space, H5P_DEFAULT, value), 0) << dataset;
+    H5Sclose(mem);
+    H5Sclose(space);
+    H5Dclose(d);
+    H5Fclose(f);
+    return p;
+  };
+  const uint64_t big_key = uint64_t{1} << 50;
+  const float two = 2.0f, nan = std::numeric_limits<float>::quiet_NaN();
+  const double inf = std::numeric_limits<double>::infinity();
+  const int64_t negative = -1;
+  const uint8_t junk = 'X';
+  expect_refused(damaged("key.h5", "/cells/keys", H5T_NATIVE_UINT64, &big_key), &m.lstm, "is not an OcTree key");
+  expect_refused(damaged("prob.h5", "/cells/probs", H5T_NATIVE_FLOAT, &two), &m.lstm, "are not in [0, 1]");
+  expect_refused(damaged("time.h5", "/cells/last_time", H5T_NATIVE_DOUBLE, &inf), &m.lstm, "non-finite time");
+  expect_refused(damaged("count.h5", "/cells/observations", H5T_NATIVE_INT64, &negative), &m.lstm,
+                    "negative observation count");
+  expect_refused(damaged("state.h5", "/cells/state", H5T_NATIVE_FLOAT, &nan), &m.lstm, "is not finite");
+  expect_refused(damaged("tree.h5", "/occupancy/tree", H5T_NATIVE_UINT8, &junk), &m.lstm, "bad occupancy tree");
+  expect_refused(damaged("retention.h5", "/occupancy/retention_keys", H5T_NATIVE_UINT64, &big_key), &m.lstm,
+                    "is not an OcTree key");
+}
+
 // ---------------------------------------------------------------- memory and time
 
 // A 32-beam scan of 57,600 points (a ring of walls at 18-25 m and the ground),
