@@ -270,15 +270,26 @@ TEST(Occupancy, RetentionKeepsAHitCellForRetentionSeconds) {
   }
 }
 
-TEST(Occupancy, WriteReadRoundTrip) {
-  OccupancyConfig cfg;
-  const auto scans = simulated_day(2, 256, 5.0, 4);
-  OccupancyMap map(cfg);
-  for (const auto& s : scans) map.insert(s.xyz.data(), s.xyz.size() / 3, s.origin, s.time, nullptr);
-  std::stringstream ss;
+// A map of a few scans of simulated day 2, written with write().
+struct WrittenMap {
+  OccupancyMap map;
+  std::stringstream stream;
   std::vector<uint64_t> keys;
   std::vector<double> times;
-  map.write(ss, &keys, &times);
+  WrittenMap(const OccupancyConfig& cfg, int azimuth_steps, int scans) : map(cfg) {
+    for (const auto& s : simulated_day(2, azimuth_steps, 5.0, scans))
+      map.insert(s.xyz.data(), s.xyz.size() / 3, s.origin, s.time, nullptr);
+    map.write(stream, &keys, &times);
+  }
+};
+
+TEST(Occupancy, WriteReadRoundTrip) {
+  OccupancyConfig cfg;
+  WrittenMap w(cfg, 256, 4);
+  OccupancyMap& map = w.map;
+  std::stringstream& ss = w.stream;
+  const std::vector<uint64_t>& keys = w.keys;
+  const std::vector<double>& times = w.times;
   OccupancyMap back(cfg);
   back.read(ss, keys, times);
   expect_identical(back.tree(), map.tree(), "round trip");
@@ -296,14 +307,7 @@ TEST(Occupancy, WriteReadRoundTrip) {
 // recurses on an uninitialised byte past the end of a truncated stream).
 TEST(Occupancy, DamagedTreeStreamsAreRefused) {
   OccupancyConfig cfg;
-  const auto scans = simulated_day(2, 64, 5.0, 2);
-  OccupancyMap map(cfg);
-  for (const auto& s : scans) map.insert(s.xyz.data(), s.xyz.size() / 3, s.origin, s.time, nullptr);
-  std::stringstream ss;
-  std::vector<uint64_t> keys;
-  std::vector<double> times;
-  map.write(ss, &keys, &times);
-  const std::string good = ss.str();
+  const std::string good = WrittenMap(cfg, 64, 2).stream.str();
   EXPECT_NO_THROW(check_tree_stream(good));
   const size_t data = good.find("data\n") + 5;
   ASSERT_LT(data, good.size());

@@ -474,13 +474,17 @@ TEST_F(SemanticMapFile, EmptyMapRoundTrips) {
   EXPECT_EQ(loaded->config().mntd.str(), "1d");
 }
 
-void expect_data_error(const std::string& file, const nn::FusionLstm* lstm, const std::string& what) {
+// load() refuses `file` (`what` describes it) with a DataError naming the
+// file and, when given, saying `phrase`.
+void expect_data_error(const std::string& file, const nn::FusionLstm* lstm, const std::string& what,
+                       const std::string& phrase = "") {
   try {
     SemanticMap::load(file, lstm);
     ADD_FAILURE() << "loaded " << what;
   } catch (const data::DataError& e) {
     EXPECT_EQ(e.path(), file) << what;
     EXPECT_NE(std::string(e.what()).find(file), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find(phrase), std::string::npos) << what << ": " << e.what();
   }
 }
 
@@ -544,17 +548,6 @@ TEST_F(SemanticMapFile, RefusesBadFilesNamingThem) {
 
 // A damaged value in an otherwise well-formed map file is refused naming the
 // cell, rather than loaded as a wrong map.
-// load() refuses `file` with a DataError naming it and saying `phrase`.
-void expect_refused(const std::string& file, const nn::FusionLstm* lstm, const std::string& phrase) {
-  try {
-    SemanticMap::load(file, lstm);
-    ADD_FAILURE() << "loaded " << file;
-  } catch (const data::DataError& e) {
-    EXPECT_EQ(e.path(), file);
-    EXPECT_NE(std::string(e.what()).find(phrase), std::string::npos) << e.what();
-  }
-}
-
 TEST_F(SemanticMapFile, RefusesDamagedValues) {
   TinyLstm m;
   SemanticMap map(SemanticMapConfig{}, &m.lstm);
@@ -584,15 +577,15 @@ TEST_F(SemanticMapFile, RefusesDamagedValues) {
   const double inf = std::numeric_limits<double>::infinity();
   const int64_t negative = -1;
   const uint8_t junk = 'X';
-  expect_refused(damaged("key.h5", "/cells/keys", H5T_NATIVE_UINT64, &big_key), &m.lstm, "is not an OcTree key");
-  expect_refused(damaged("prob.h5", "/cells/probs", H5T_NATIVE_FLOAT, &two), &m.lstm, "are not in [0, 1]");
-  expect_refused(damaged("time.h5", "/cells/last_time", H5T_NATIVE_DOUBLE, &inf), &m.lstm, "non-finite time");
-  expect_refused(damaged("count.h5", "/cells/observations", H5T_NATIVE_INT64, &negative), &m.lstm,
+  expect_data_error(damaged("key.h5", "/cells/keys", H5T_NATIVE_UINT64, &big_key), &m.lstm, "key", "is not an OcTree key");
+  expect_data_error(damaged("prob.h5", "/cells/probs", H5T_NATIVE_FLOAT, &two), &m.lstm, "prob", "are not in [0, 1]");
+  expect_data_error(damaged("time.h5", "/cells/last_time", H5T_NATIVE_DOUBLE, &inf), &m.lstm, "time", "non-finite time");
+  expect_data_error(damaged("count.h5", "/cells/observations", H5T_NATIVE_INT64, &negative), &m.lstm, "count",
                     "negative observation count");
-  expect_refused(damaged("state.h5", "/cells/state", H5T_NATIVE_FLOAT, &nan), &m.lstm, "is not finite");
-  expect_refused(damaged("tree.h5", "/occupancy/tree", H5T_NATIVE_UINT8, &junk), &m.lstm, "bad occupancy tree");
-  expect_refused(damaged("retention.h5", "/occupancy/retention_keys", H5T_NATIVE_UINT64, &big_key), &m.lstm,
-                    "is not an OcTree key");
+  expect_data_error(damaged("state.h5", "/cells/state", H5T_NATIVE_FLOAT, &nan), &m.lstm, "state", "is not finite");
+  expect_data_error(damaged("tree.h5", "/occupancy/tree", H5T_NATIVE_UINT8, &junk), &m.lstm, "tree", "bad occupancy tree");
+  expect_data_error(damaged("retention.h5", "/occupancy/retention_keys", H5T_NATIVE_UINT64, &big_key), &m.lstm,
+                    "retention key", "is not an OcTree key");
 }
 
 // ---------------------------------------------------------------- memory and time
