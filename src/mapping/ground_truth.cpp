@@ -10,6 +10,7 @@
 #include <nlohmann/json.hpp>
 
 #include "data/point_cloud_io.hpp"
+#include "mapping/occupancy.hpp"
 #include "mapping/side_file.hpp"
 #include "nn/atomic_file.hpp"
 #include "train/classes.hpp"
@@ -86,7 +87,7 @@ class CellAccumulator {
   // The counts of the cell of world point w, or null outside the map's extent.
   CellCounts* at(const Eigen::Vector3d& w) {
     octomap::OcTreeKey key;
-    if (!tree_.coordToKeyChecked(w.x(), w.y(), w.z(), key)) return nullptr;
+    if (!key_checked(tree_, w.x(), w.y(), w.z(), key)) return nullptr;
     auto [it, fresh] = counts_.try_emplace(pack_key(key));
     if (fresh) order_.push_back(it->first);
     return &it->second;
@@ -165,7 +166,7 @@ void label_from_ground_truth(data::Scan& scan, const data::Pose& pose, const Gro
   for (size_t k = 0; k < scan.size(); ++k) {
     const Eigen::Vector3d w = pose * scan.point(k).cast<double>();
     octomap::OcTreeKey key;
-    if (!tree.coordToKeyChecked(w.x(), w.y(), w.z(), key)) continue;
+    if (!key_checked(tree, w.x(), w.y(), w.z(), key)) continue;
     const uint16_t kk[3] = {key[0], key[1], key[2]};
     const int32_t l = map.label_at(kk);
     scan.label[k] = l == GroundTruthMap::kNoCell ? kIgnoreLabel : l;
@@ -212,7 +213,7 @@ GroundTruthMap load_ground_truth(const std::string& path, double expected_resolu
   for (size_t i = 0; i < cloud.size(); ++i) {
     const Eigen::Vector3f p = cloud.point(i);
     octomap::OcTreeKey key;
-    if (!tree.coordToKeyChecked(p.x(), p.y(), p.z(), key))
+    if (!key_checked(tree, p.x(), p.y(), p.z(), key))
       throw data::DataError(path, "cell " + std::to_string(i) + " lies outside the map's extent");
     const octomap::point3d c = tree.keyToCoord(key);
     if (std::abs(c.x() - p.x()) > 0.01 * res || std::abs(c.y() - p.y()) > 0.01 * res || std::abs(c.z() - p.z()) > 0.01 * res)

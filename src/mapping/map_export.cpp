@@ -352,7 +352,7 @@ std::vector<CellView> read_cells_ply(const std::string& path, double* resolution
     CellView& c = cells[i];
     const double x = read_scalar(r + px->offset, *px), y = read_scalar(r + py->offset, *py),
                  z = read_scalar(r + pz->offset, *pz);
-    if (!std::isfinite(x) || !std::isfinite(y) || !std::isfinite(z) || !tree.coordToKeyChecked(x, y, z, c.key))
+    if (!std::isfinite(x) || !std::isfinite(y) || !std::isfinite(z) || !key_checked(tree, x, y, z, c.key))
       throw data::DataError(path, "cell " + std::to_string(i) + " lies outside the map's extent");
     const octomap::point3d centre = tree.keyToCoord(c.key);
     if (std::abs(centre.x() - x) > 0.01 * res || std::abs(centre.y() - y) > 0.01 * res ||

@@ -88,11 +88,13 @@ inline uint8_t classify(const octomap::OcTree& tree, const point3d& origin, doub
   valid = 0;
   if (!std::isfinite(q[0]) || !std::isfinite(q[1]) || !std::isfinite(q[2])) return 0;
   const point3d p(q[0], q[1], q[2]);
-  const bool key_ok = tree.coordToKeyChecked(p, key);
+  const bool key_ok = key_checked(tree, p, key);
   if (max_range < 0.0 || (p - origin).norm() <= max_range) {
     end = p;
     valid = key_ok;
-    return key_ok ? 2 : 1;
+    // A ray to a point outside the tree is none: computeRayKeys refuses it
+    // (and its key computation is undefined for coordinates far outside).
+    return key_ok ? 2 : 0;
   }
   const point3d direction = (p - origin).normalized();
   end = origin + direction * float(max_range);
@@ -291,7 +293,7 @@ void OccupancyMap::insert(const float* points_world, size_t n, const Eigen::Vect
   Workspace& w = *work_;
   const point3d origin(float(origin_d.x()), float(origin_d.y()), float(origin_d.z()));
   OcTreeKey key_origin;
-  if (!tree_->coordToKeyChecked(origin, key_origin)) return insert_general(points_world, n, origin_d, time, out);
+  if (!key_checked(*tree_, origin, key_origin)) return insert_general(points_world, n, origin_d, time, out);
   const int threads = omp_in_parallel() ? 1 : std::max(1, omp_get_max_threads());
 
   // Each point's ray end and the extent of all rays, in cells.
@@ -303,7 +305,7 @@ void OccupancyMap::insert(const float* points_world, size_t n, const Eigen::Vect
     w.kind[i] = classify(*tree_, origin, config_.max_range, points_world + 3 * i, w.ends[i], ins.point_key[i],
                          ins.point_valid[i]);
     OcTreeKey k;
-    if (w.kind[i] && tree_->coordToKeyChecked(w.ends[i], k))
+    if (w.kind[i] && key_checked(*tree_, w.ends[i], k))
       for (int a = 0; a < 3; ++a) {
         lo[a] = std::min<int>(lo[a], k[a]);
         hi[a] = std::max<int>(hi[a], k[a]);
@@ -518,11 +520,13 @@ void OccupancyMap::insert_general(const float* points_world, size_t n, const Eig
   const point3d origin(float(origin_d.x()), float(origin_d.y()), float(origin_d.z()));
   octomap::KeySet free_cells, occupied_cells;
   octomap::KeyRay ray;
+  OcTreeKey origin_key;
+  const bool rays = key_checked(*tree_, origin, origin_key);  // else computeRayKeys refuses every ray
   for (size_t i = 0; i < n; ++i) {
     point3d end;
     const uint8_t kind = classify(*tree_, origin, config_.max_range, points_world + 3 * i, end, ins.point_key[i],
                                   ins.point_valid[i]);
-    if (kind && tree_->computeRayKeys(origin, end, ray)) free_cells.insert(ray.begin(), ray.end());
+    if (kind && rays && tree_->computeRayKeys(origin, end, ray)) free_cells.insert(ray.begin(), ray.end());
     if (kind == 2) occupied_cells.insert(ins.point_key[i]);
   }
   ins.raycast_ms = ms_since(t0);

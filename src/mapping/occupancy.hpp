@@ -13,6 +13,7 @@
 #include <octomap/OcTree.h>
 
 #include <Eigen/Core>
+#include <cmath>
 #include <cstdint>
 #include <memory>
 #include <string>
@@ -45,6 +46,22 @@ struct ScanInsertion {
   int64_t retained = 0;          // free updates skipped by retention
   double raycast_ms = 0, update_ms = 0;
 };
+
+// OcTree::coordToKeyChecked without its undefined behaviour: OctoMap casts
+// resolution_factor * coordinate to int before the range check, which is
+// undefined for NaN and for coordinates far outside the tree (a corrupt
+// file's 1e30). The same key and answer as OctoMap's for every coordinate
+// it handles; false for the others.
+inline bool key_checked(const octomap::OcTree& tree, double x, double y, double z, octomap::OcTreeKey& key) {
+  const double limit = tree.getResolution() * 32768.0;  // half the tree's extent (16-bit keys)
+  if (!(std::abs(x) < limit && std::abs(y) < limit && std::abs(z) < limit)) return false;
+  return tree.coordToKeyChecked(x, y, z, key);
+}
+inline bool key_checked(const octomap::OcTree& tree, const octomap::point3d& p, octomap::OcTreeKey& key) {
+  const double limit = tree.getResolution() * 32768.0;
+  if (!(std::abs(p.x()) < limit && std::abs(p.y()) < limit && std::abs(p.z()) < limit)) return false;
+  return tree.coordToKeyChecked(p, key);
+}
 
 // Checks that bytes are one whole OcTree .ot stream (OctoMap's header, id
 // OcTree, then exactly the header's number of nodes, none below depth 16,

@@ -19,7 +19,7 @@ case "$model" in
     "$bin" --threads 1 simulate --out "$out/data" --days 2 --scans-per-day 4 --azimuth-steps 256 --bev-days none >/dev/null
     "$bin" --threads 1 train detector --out "$out/det" --epochs 1 --per-class 4 --max-points 32 --quiet >/dev/null
     base=(--threads 1 train fusion --data "$out/data" --days 01-02 --detector "$out/det/detector.h5"
-          --cache "$out/observations.h5" --batch 8 --segment 4 --patience 0 --quiet --seed 3)
+          --cache "$out/observations.h5" --batch 32 --segment 4 --patience 0 --quiet --seed 3)
     "$bin" "${base[@]}" --epochs 1 --out "$out/record" >/dev/null
     args=("${base[@]}" --epochs 12) ;;
   *) echo "crash_resume_train.sh: MODEL is detector or fusion, not '$model'" >&2; exit 2 ;;

@@ -348,3 +348,37 @@ TEST(Occupancy, DamagedTreeStreamsAreRefused) {
   }
   refused(deep, "depth 16 has children", "a node below the leaf depth");
 }
+
+// Points outside the tree, up to a corrupt file's 1e30, are never hits and
+// give the tree plain OctoMap gives, on both paths, with or without a range
+// limit, where OctoMap's own key computation would be undefined behaviour on
+// them (the ASan/UBSan build runs this).
+TEST(Occupancy, PointsFarOutsideTheTreeAsOctoMap) {
+  const float far = 1e30f;
+  for (double max_range : {60.0, -1.0})
+    for (size_t blocks : {size_t{32768}, size_t{1}}) {
+      OccupancyConfig cfg;
+      cfg.max_range = max_range;
+      cfg.max_grid_blocks = blocks;
+      // Two near points and one outside the tree that OctoMap handles (20 km:
+      // its key is computed without overflow and is out of range).
+      std::vector<float> xyz = {3.0f, 1.0f, 0.5f, -4.0f, 2.0f, 1.0f, 20000.0f, 0.0f, 0.0f};
+      const std::vector<float> farther = {far, 0.0f, 0.0f, 0.0f, -far, 1.0f, 1.0f, 1.0f, far};
+      OccupancyMap ours(cfg);
+      auto ref = reference_tree(cfg);
+      // With a range limit OctoMap cuts even the 1e30 rays without a key
+      // computation (their direction is zero: the norm overflows), so the
+      // reference takes them; without one it computes their keys: left out.
+      std::vector<float> for_ref = xyz;
+      if (max_range >= 0) for_ref.insert(for_ref.end(), farther.begin(), farther.end());
+      reference_insert(*ref, for_ref, Eigen::Vector3d(0.1, 0.2, 0.3), max_range);
+      xyz.insert(xyz.end(), farther.begin(), farther.end());
+      ScanInsertion ins;
+      ours.insert(xyz.data(), xyz.size() / 3, Eigen::Vector3d(0.1, 0.2, 0.3), 0.0, &ins);
+      expect_identical(ours.tree(), *ref, "far points, max_range " + std::to_string(max_range));
+      for (size_t i = 2; i < xyz.size() / 3; ++i) EXPECT_EQ(ins.point_valid[i], 0) << "point " << i;
+      // An origin far outside: no rays at all, and no crash.
+      OccupancyMap lost(cfg);
+      lost.insert(xyz.data(), xyz.size() / 3, Eigen::Vector3d(1e30, 0, 0), 0.0, &ins);
+    }
+}
