@@ -20,7 +20,7 @@ PACKAGES=(
   # tests
   googletest libgtest-dev libgmock-dev
   # fuzzing (libFuzzer) and ThreadSanitizer with OpenMP (Archer)
-  clang libclang-rt-14-dev libomp-14-dev
+  clang libclang-rt-14-dev libomp-14-dev lld
   # reference implementation and benchmarks
   python3 python3-numpy python3-torch python3-h5py
   libopenblas0-openmp libjemalloc2
