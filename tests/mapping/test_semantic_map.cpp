@@ -488,13 +488,19 @@ void expect_data_error(const std::string& file, const nn::FusionLstm* lstm, cons
   }
 }
 
+// A map of two scans (seed picks them), saved to `file`.
+std::unique_ptr<SemanticMap> saved_map(const nn::FusionLstm* lstm, uint64_t seed, const std::string& file) {
+  auto map = std::make_unique<SemanticMap>(SemanticMapConfig{}, lstm);
+  const Scans s = make_scans(2, seed);
+  for (int i = 0; i < 2; ++i) map->integrate(s.scans[i], s.poses[i], s.detections[i], i, i);
+  map->save(file);
+  return map;
+}
+
 TEST_F(SemanticMapFile, RefusesBadFilesNamingThem) {
   TinyLstm m;
-  SemanticMap map(SemanticMapConfig{}, &m.lstm);
-  const Scans s = make_scans(2, 22);
-  for (int i = 0; i < 2; ++i) map.integrate(s.scans[i], s.poses[i], s.detections[i], i, i);
   const std::string good = path("good.h5");
-  map.save(good);
+  const auto map = saved_map(&m.lstm, 22, good);
 
   expect_data_error(path("missing.h5"), &m.lstm, "a missing file");
 
@@ -543,18 +549,15 @@ TEST_F(SemanticMapFile, RefusesBadFilesNamingThem) {
   expect_data_error(good, &other.lstm, "another LSTM");
 
   // The good file still loads.
-  EXPECT_EQ(SemanticMap::load(good, &m.lstm)->num_cells(), map.num_cells());
+  EXPECT_EQ(SemanticMap::load(good, &m.lstm)->num_cells(), map->num_cells());
 }
 
 // A damaged value in an otherwise well-formed map file is refused naming the
 // cell, rather than loaded as a wrong map.
 TEST_F(SemanticMapFile, RefusesDamagedValues) {
   TinyLstm m;
-  SemanticMap map(SemanticMapConfig{}, &m.lstm);
-  const Scans s = make_scans(2, 23);
-  for (int i = 0; i < 2; ++i) map.integrate(s.scans[i], s.poses[i], s.detections[i], i, i);
   const std::string good = path("good.h5");
-  map.save(good);
+  saved_map(&m.lstm, 23, good);
   // Overwrites element 0 of a dataset in a copy of the good file.
   auto damaged = [&](const std::string& name, const char* dataset, hid_t type, const void* value) {
     const std::string p = path(name);
