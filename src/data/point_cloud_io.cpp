@@ -14,9 +14,6 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
-#include <map>
-#include <set>
-#include <sstream>
 #include <stdexcept>
 
 #include "data/point_cloud_parse.hpp"

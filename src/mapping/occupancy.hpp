@@ -58,9 +58,7 @@ inline bool key_checked(const octomap::OcTree& tree, double x, double y, double 
   return tree.coordToKeyChecked(x, y, z, key);
 }
 inline bool key_checked(const octomap::OcTree& tree, const octomap::point3d& p, octomap::OcTreeKey& key) {
-  const double limit = tree.getResolution() * 32768.0;
-  if (!(std::abs(p.x()) < limit && std::abs(p.y()) < limit && std::abs(p.z()) < limit)) return false;
-  return tree.coordToKeyChecked(p, key);
+  return key_checked(tree, p.x(), p.y(), p.z(), key);  // coordToKeyChecked(point3d) widens to double too
 }
 
 // Checks that bytes are one whole OcTree .ot stream (OctoMap's header, id
