@@ -17,14 +17,15 @@ TEST(KittiSamples, ObjectsFromBoxesBackgroundFromCleanClusters) {
               static_cast<long>(st.samples_per_class[0]), static_cast<long>(st.samples_per_class[1]),
               static_cast<long>(st.samples_per_class[2]), static_cast<long>(st.samples_per_class[3]),
               static_cast<long>(st.skipped_clusters));
-  EXPECT_EQ(st.frames, 16);
-  // 38 Car, 14 Pedestrian, 4 Cyclist boxes; after the HDL-32E conversion the
-  // far or occluded ones keep fewer than 10 points.
-  EXPECT_GE(st.samples_per_class[kCar], 15);
-  EXPECT_LE(st.samples_per_class[kCar], 38);
-  EXPECT_GE(st.samples_per_class[kPedestrian], 8);
-  EXPECT_LE(st.samples_per_class[kPedestrian], 14);
-  EXPECT_LE(st.samples_per_class[kCyclist], 4);
+  EXPECT_EQ(st.frames, 30);
+  // 81 Car, 20 Pedestrian, 9 Cyclist boxes; after the HDL-32E conversion the
+  // far or occluded ones keep fewer than 10 points (measured: 58, 18, 6).
+  EXPECT_GE(st.samples_per_class[kCar], 40);
+  EXPECT_LE(st.samples_per_class[kCar], 81);
+  EXPECT_GE(st.samples_per_class[kPedestrian], 12);
+  EXPECT_LE(st.samples_per_class[kPedestrian], 20);
+  EXPECT_GE(st.samples_per_class[kCyclist], 3);
+  EXPECT_LE(st.samples_per_class[kCyclist], 9);
   // Background clusters in the camera's view: walls, poles, vegetation.
   EXPECT_GE(st.samples_per_class[kBackground], 30);
   EXPECT_GT(st.skipped_clusters, 0) << "clusters touching objects or outside the view must be left out";
