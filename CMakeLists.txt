@@ -76,6 +76,7 @@ if(ROCTOMAP_TSAN)
   endif()
 endif()
 
+add_subdirectory(src/core)
 add_subdirectory(src/nn)
 add_subdirectory(src/data)
 add_subdirectory(src/mapping)

@@ -5,7 +5,7 @@
 #include <string>
 
 #include "data/types.hpp"
-#include "train/classes.hpp"
+#include "core/classes.hpp"
 
 namespace roctomap::data {
 namespace {

@@ -10,7 +10,7 @@
 
 #include "data/kitti_calib.hpp"
 #include "data/velodyne_bin.hpp"
-#include "train/classes.hpp"
+#include "core/classes.hpp"
 
 namespace roctomap::data {
 

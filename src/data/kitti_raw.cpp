@@ -9,7 +9,7 @@
 #include "data/kitti_calib.hpp"
 #include "data/oxts.hpp"
 #include "data/velodyne_bin.hpp"
-#include "train/classes.hpp"
+#include "core/classes.hpp"
 
 namespace roctomap::data {
 namespace fs = std::filesystem;

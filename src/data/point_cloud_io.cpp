@@ -17,8 +17,8 @@
 #include <stdexcept>
 
 #include "data/point_cloud_parse.hpp"
-#include "nn/atomic_file.hpp"
-#include "train/classes.hpp"
+#include "core/atomic_file.hpp"
+#include "core/classes.hpp"
 
 namespace roctomap::data {
 namespace {
@@ -116,7 +116,7 @@ void write_point_cloud(const std::string& path, const Scan& scan, bool binary) {
   }
 
   quiet_pcl();
-  nn::AtomicWrite out(path);
+  core::AtomicWrite out(path);
   constexpr int kFloatDigits = 9;  // round-trips float32 in ASCII
   int rc = -1;
   try {

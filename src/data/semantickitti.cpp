@@ -10,7 +10,7 @@
 
 #include "data/kitti_calib.hpp"
 #include "data/velodyne_bin.hpp"
-#include "nn/atomic_file.hpp"
+#include "core/atomic_file.hpp"
 
 namespace roctomap::data {
 namespace fs = std::filesystem;
@@ -56,7 +56,7 @@ int64_t frame_of(const fs::path& p) {
 
 template <class WriteBody>
 void write_text_atomic(const std::string& path, WriteBody body) {
-  nn::AtomicWrite out(path);
+  core::AtomicWrite out(path);
   {
     std::ofstream f(out.temp());
     if (!f) throw DataError(path, "cannot write");
@@ -126,7 +126,7 @@ void write_label_file(const std::string& path, const std::vector<uint32_t>& sema
       throw std::invalid_argument("write_label_file: id of point " + std::to_string(i) + " does not fit 16 bits");
     raw[i] = semantic_ids[i] | inst << 16;
   }
-  nn::AtomicWrite out(path);
+  core::AtomicWrite out(path);
   {
     std::ofstream f(out.temp(), std::ios::binary);
     if (!f) throw DataError(path, "cannot write label file");

@@ -5,7 +5,7 @@
 #include <fstream>
 #include <vector>
 
-#include "nn/atomic_file.hpp"
+#include "core/atomic_file.hpp"
 
 namespace roctomap::data {
 
@@ -43,7 +43,7 @@ void write_velodyne_bin(const std::string& path, const Scan& scan) {
     std::memcpy(&raw[4 * i], &scan.xyz[3 * i], 3 * sizeof(float));
     raw[4 * i + 3] = scan.intensity.size() == n ? scan.intensity[i] : 0.0f;
   }
-  nn::AtomicWrite out(path);
+  core::AtomicWrite out(path);
   {
     std::ofstream f(out.temp(), std::ios::binary);
     if (!f) throw DataError(path, "cannot write scan file");

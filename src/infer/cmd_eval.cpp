@@ -15,8 +15,8 @@
 #include "mapping/ground_truth.hpp"
 #include "mapping/map_eval.hpp"
 #include "mapping/map_export.hpp"
-#include "nn/atomic_file.hpp"
-#include "train/image.hpp"
+#include "core/atomic_file.hpp"
+#include "core/image.hpp"
 
 namespace roctomap::cli {
 namespace {
@@ -68,8 +68,8 @@ mapping::GroundTruthMap day_ground_truth(const EvalOptions& o, const std::string
 }
 
 void write_text(const std::string& path, const std::string& text) {
-  nn::check_output_dir(path);
-  nn::AtomicWrite out(path);
+  core::check_output_dir(path);
+  core::AtomicWrite out(path);
   {
     std::ofstream f(out.temp());
     f << text;

@@ -12,7 +12,7 @@
 #include "mapping/mntd.hpp"
 #include "mapping/semantic_map.hpp"
 #include "nn/weights_io.hpp"
-#include "train/classes.hpp"
+#include "core/classes.hpp"
 
 namespace roctomap::cli {
 namespace {

@@ -10,7 +10,7 @@
 #include "infer/commands.hpp"
 #include "nn/models/pointnet.hpp"
 #include "nn/weights_io.hpp"
-#include "train/classes.hpp"
+#include "core/classes.hpp"
 #include "train/detector_training.hpp"
 #include "train/kitti_samples.hpp"
 #include "train/mapping_samples.hpp"

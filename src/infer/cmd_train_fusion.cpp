@@ -16,8 +16,9 @@
 #include "infer/commands.hpp"
 #include "mapping/detector.hpp"
 #include "mapping/ground_truth.hpp"
-#include "nn/atomic_file.hpp"
-#include "train/classes.hpp"
+#include "core/atomic_file.hpp"
+#include "core/hash.hpp"
+#include "core/classes.hpp"
 #include "train/fusion_training.hpp"
 #include "train/observations.hpp"
 
@@ -35,20 +36,6 @@ struct TrainFusionOptions {
   ObservationRecorderConfig recorder;
 };
 
-// 64-bit FNV-1a of a file's bytes: names the detector weights in the cache's inputs.
-std::string file_fingerprint(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw data::DataError(path, "cannot read");
-  uint64_t h = 0xcbf29ce484222325ull;
-  char buf[1 << 16];
-  while (in.read(buf, sizeof buf) || in.gcount() > 0) {
-    for (std::streamsize i = 0; i < in.gcount(); ++i) h = (h ^ static_cast<unsigned char>(buf[i])) * 0x100000001b3ull;
-  }
-  char hex[17];
-  std::snprintf(hex, sizeof hex, "%016llx", static_cast<unsigned long long>(h));
-  return hex;
-}
-
 // The day's ground truth, first found of: --gt DIR/SS.ply, DATA/groundtruth/SS.ply
 // (what `roctomap groundtruth` writes), the day's annotated map, its labelled
 // scans. `source` says which (it goes into the cache's inputs).
@@ -58,7 +45,7 @@ mapping::GroundTruthMap day_ground_truth(const TrainFusionOptions& o, const std:
   const std::string cached = (fs::path(o.data) / "groundtruth" / (day + ".ply")).string();
   for (const std::string& p : {given, cached})
     if (!p.empty() && fs::exists(p)) {
-      source = p + " (" + file_fingerprint(p) + ")";
+      source = p + " (" + core::file_fingerprint(p) + ")";
       return mapping::load_ground_truth(p, resolution);
     }
   mapping::GroundTruthConfig config;
@@ -66,7 +53,7 @@ mapping::GroundTruthMap day_ground_truth(const TrainFusionOptions& o, const std:
   const auto seq = data::SemanticKittiSequence::open(o.data, day, data::default_semantickitti_class_map());
   const std::string annotation = mapping::find_annotation(seq.dir());
   if (!annotation.empty()) {
-    source = annotation + " (" + file_fingerprint(annotation) + ")";
+    source = annotation + " (" + core::file_fingerprint(annotation) + ")";
     return mapping::ground_truth_from_annotation(data::read_point_cloud(annotation), config);
   }
   source = "labelled scans of " + seq.dir();
@@ -90,7 +77,7 @@ void run_train_fusion(const TrainFusionOptions& o) {
   // Ground truths first: they decide which cells are kept, and name the inputs.
   std::vector<mapping::GroundTruthMap> gts;
   std::ostringstream inputs;
-  inputs << "detector " << fs::absolute(o.detector).string() << " fnv64 " << file_fingerprint(o.detector) << "\n"
+  inputs << "detector " << fs::absolute(o.detector).string() << " fnv64 " << core::file_fingerprint(o.detector) << "\n"
          << "data " << fs::absolute(o.data).string() << "\n"
          << "resolution " << resolution << " scan_stride " << o.scan_stride << "\n"
          << "recorder background_fraction " << o.recorder.background_fraction << " background_per_object "
@@ -149,7 +136,7 @@ void run_train_fusion(const TrainFusionOptions& o) {
   }
   const std::string summary_path = (fs::path(o.out) / "summary.json").string();
   {
-    nn::AtomicWrite w(summary_path);
+    core::AtomicWrite w(summary_path);
     std::ofstream(w.temp()) << summary.dump(2) << '\n';
     w.commit();
   }

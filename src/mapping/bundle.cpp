@@ -1,5 +1,5 @@
 #include "mapping/bundle.hpp"
-#include "nn/hdf5_handle.hpp"
+#include "core/hdf5_handle.hpp"
 
 #include <hdf5.h>
 
@@ -12,8 +12,9 @@
 
 #include "data/types.hpp"
 #include "mapping/map_export.hpp"
-#include "nn/atomic_file.hpp"
-#include "train/classes.hpp"
+#include "core/atomic_file.hpp"
+#include "core/classes.hpp"
+#include "core/hash.hpp"
 
 namespace roctomap::mapping {
 namespace {
@@ -24,8 +25,8 @@ constexpr const char* kFormat = "roctomap bundle";
 
 // ---------------------------------------------------------------- HDF5 plumbing
 
-using nn::Handle;
-using nn::QuietHdf5;
+using core::Handle;
+using core::QuietHdf5;
 
 // The file being read or written; every error names it.
 struct H5File {
@@ -40,18 +41,13 @@ struct H5File {
   }
 };
 
-uint64_t fnv1a(uint64_t h, const void* data, size_t bytes) {
-  const auto* p = static_cast<const unsigned char*>(data);
-  for (size_t i = 0; i < bytes; ++i) h = (h ^ p[i]) * 0x100000001b3ull;
-  return h;
-}
-constexpr uint64_t kFnvBasis = 0xcbf29ce484222325ull;
+constexpr uint64_t kFnvBasis = core::kFnvOffset;
 
 uint64_t params_checksum(nn::ParamStore& store) {
   uint64_t h = kFnvBasis;
   for (int i = 0; i < store.size(); ++i) {
     const nn::Tensor v = store.value(i);
-    h = fnv1a(h, v.data(), static_cast<size_t>(v.numel()) * sizeof(float));
+    h = core::fnv1a(v.data(), static_cast<size_t>(v.numel()) * sizeof(float), h);
   }
   return h;
 }
@@ -226,7 +222,7 @@ void read_model(const H5File& f, hid_t file, const std::string& group, nn::Param
     f.check(H5Dread(d.get(), H5T_NATIVE_FLOAT, H5S_ALL, H5S_ALL, H5P_DEFAULT, values[i].data()), "cannot read " + where);
   }
   uint64_t h = kFnvBasis;
-  for (const auto& v : values) h = fnv1a(h, v.data(), v.size() * sizeof(float));
+  for (const auto& v : values) h = core::fnv1a(v.data(), v.size() * sizeof(float), h);
   if (h != read_number_attr<uint64_t>(f, g.get(), group, "checksum", H5T_NATIVE_UINT64, H5T_INTEGER))
     f.fail(group + ": checksum mismatch: file is corrupt");
   // Everything checked: only now is the store written.
@@ -339,7 +335,7 @@ void write_bundle(const std::string& path, const BundleContents& c) {
     throw std::invalid_argument("write_bundle: " + std::to_string(c.class_names.size()) + " class names but " +
                                 std::to_string(c.class_colours.size()) + " colours");
   const QuietHdf5 quiet;
-  nn::AtomicWrite out(path);
+  core::AtomicWrite out(path);
   {
     const H5File f{path};
     Handle file = f.checked(H5Fcreate(out.temp().c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT), H5Fclose,

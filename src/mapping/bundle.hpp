@@ -23,7 +23,7 @@
 #include "nn/models/fusion_lstm.hpp"
 #include "nn/models/pointnet.hpp"
 #include "nn/params.hpp"
-#include "train/image.hpp"
+#include "core/image.hpp"
 
 namespace roctomap::mapping {
 

@@ -5,15 +5,13 @@
 
 #include "nn/rng.hpp"
 #include "nn/weights_io.hpp"
+#include "core/timing.hpp"
 
 namespace roctomap::mapping {
 namespace {
 
-using Clock = std::chrono::steady_clock;
-
-double ms_since(Clock::time_point t0) {
-  return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
-}
+using core::Clock;
+using core::ms_since;
 
 bool finite_point(const data::Scan& scan, size_t i) {
   return std::isfinite(scan.xyz[3 * i]) && std::isfinite(scan.xyz[3 * i + 1]) && std::isfinite(scan.xyz[3 * i + 2]);

@@ -12,8 +12,8 @@
 #include "data/point_cloud_io.hpp"
 #include "mapping/occupancy.hpp"
 #include "mapping/side_file.hpp"
-#include "nn/atomic_file.hpp"
-#include "train/classes.hpp"
+#include "core/atomic_file.hpp"
+#include "core/classes.hpp"
 
 namespace roctomap::mapping {
 namespace {
@@ -191,7 +191,7 @@ void save_ground_truth(const std::string& path, const GroundTruthMap& map) {
                          {"cells_per_label", {{"background", per[0]}, {"car", per[1]}, {"pedestrian", per[2]},
                                               {"cyclist", per[3]}, {"ignore", per[4]}}}};
   const std::string side_path = path + ".json";
-  nn::AtomicWrite out(side_path);
+  core::AtomicWrite out(side_path);
   {
     std::ofstream f(out.temp());
     f << side.dump(2) << '\n';

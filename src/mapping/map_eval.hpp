@@ -19,7 +19,7 @@
 
 #include "mapping/ground_truth.hpp"
 #include "mapping/semantic_map.hpp"
-#include "train/classes.hpp"
+#include "core/classes.hpp"
 
 namespace roctomap::mapping {
 

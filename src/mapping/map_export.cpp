@@ -14,8 +14,8 @@
 
 #include "data/types.hpp"
 #include "mapping/side_file.hpp"
-#include "nn/atomic_file.hpp"
-#include "train/classes.hpp"
+#include "core/atomic_file.hpp"
+#include "core/classes.hpp"
 
 namespace roctomap::mapping {
 namespace {
@@ -254,9 +254,9 @@ void write_cells_ply(const std::string& path, const std::vector<CellView>& cells
     r.observations = static_cast<uint32_t>(std::min<int64_t>(c.observations, UINT32_MAX));
   }
   const std::string side_path = path + ".json";
-  nn::AtomicWrite side(side_path);
+  core::AtomicWrite side(side_path);
   write_side_file(side.temp(), resolution, cells.size());
-  nn::AtomicWrite out(path);
+  core::AtomicWrite out(path);
   {
     std::ofstream f(out.temp(), std::ios::binary);
     const std::string header = ply_header(cells.size());
@@ -387,7 +387,7 @@ void write_color_octree(const std::string& path, const std::vector<CellView>& ce
     node->setColor(col.r, col.g, col.b);
   }
   tree.updateInnerOccupancy();  // also averages the colours of the inner nodes
-  nn::AtomicWrite out(path);
+  core::AtomicWrite out(path);
   if (!tree.write(out.temp())) throw data::DataError(path, "write failed");
   out.commit();
 }

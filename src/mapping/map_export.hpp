@@ -13,7 +13,7 @@
 
 #include "mapping/ground_truth.hpp"
 #include "mapping/semantic_map.hpp"
-#include "train/image.hpp"
+#include "core/image.hpp"
 
 namespace roctomap::mapping {
 

@@ -16,6 +16,7 @@
 //      nodes into its own Updater; then the ancestors are pruned or given
 //      their children's maximum, bottom up.
 #include "mapping/occupancy.hpp"
+#include "core/timing.hpp"
 
 #include <omp.h>
 
@@ -46,9 +47,7 @@ constexpr int kBlockDepth = kTreeDepth - kBlockBits;  // ... a depth-12 subtree
 constexpr int kWords = 64;                          // 4096 cells / 64 bits
 constexpr int kBlockWords = 2 * kWords;             // free bits, then occupied bits
 
-double ms_since(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-}
+using core::ms_since;
 
 // Morton order inside a block: x at bit 0, y at 1, z at 2 (OctoMap's child
 // index), so the bits of a block's words are its cells in depth-first order.

@@ -1,7 +1,7 @@
 // The Recurrent-OctoMap (Sec. III-C, III-D): occupancy, Eq. 7 pooling, fusion,
 // and the map's HDF5 file (layout in docs/DESIGN.md, "Semantic map").
 #include "mapping/semantic_map.hpp"
-#include "nn/hdf5_handle.hpp"
+#include "core/hdf5_handle.hpp"
 
 #include <hdf5.h>
 
@@ -18,7 +18,8 @@
 
 #include "mapping/cell_store.hpp"
 #include "mapping/fusion.hpp"
-#include "nn/atomic_file.hpp"
+#include "core/atomic_file.hpp"
+#include "core/timing.hpp"
 
 namespace roctomap::mapping {
 
@@ -47,8 +48,8 @@ struct SemanticMap::Impl {
 
 namespace {
 
-using Clock = std::chrono::steady_clock;
-double ms_since(Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); }
+using core::Clock;
+using core::ms_since;
 
 constexpr int64_t kClasses = 4;  // CellView::probs
 
@@ -61,8 +62,8 @@ nn::Tensor front_rows(nn::Tensor& flat, int64_t rows, int64_t cols) {
 
 // ---------------------------------------------------------------- HDF5 plumbing
 
-using nn::Handle;
-using nn::QuietHdf5;
+using core::Handle;
+using core::QuietHdf5;
 
 // An open file and the path every message names.
 struct H5File {
@@ -465,7 +466,7 @@ void SemanticMap::save(const std::string& path) const {
 
   QuietHdf5 quiet;
   try {
-    nn::AtomicWrite w(path);
+    core::AtomicWrite w(path);
     {
       H5File f{path, {}};
       f.id = checked(H5Fcreate(w.temp().c_str(), H5F_ACC_EXCL, H5P_DEFAULT, H5P_DEFAULT), H5Fclose, f,

@@ -3,6 +3,6 @@ file(GLOB ROCTOMAP_NN_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cp
      ${CMAKE_CURRENT_SOURCE_DIR}/models/*.cpp)
 add_library(roctomap_nn ${ROCTOMAP_NN_SOURCES})
 target_include_directories(roctomap_nn PUBLIC ${PROJECT_SOURCE_DIR}/src)
-target_link_libraries(roctomap_nn PUBLIC Eigen3::Eigen OpenMP::OpenMP_CXX roctomap_options
+target_link_libraries(roctomap_nn PUBLIC roctomap_core Eigen3::Eigen OpenMP::OpenMP_CXX roctomap_options
                       PRIVATE hdf5::hdf5 ${HDF5_C_LIBRARIES})
 target_include_directories(roctomap_nn PRIVATE ${HDF5_INCLUDE_DIRS})

@@ -1,5 +1,5 @@
 #include "nn/weights_io.hpp"
-#include "nn/hdf5_handle.hpp"
+#include "core/hdf5_handle.hpp"
 
 #include <hdf5.h>
 
@@ -12,7 +12,8 @@
 #include <set>
 #include <utility>
 
-#include "nn/atomic_file.hpp"
+#include "core/atomic_file.hpp"
+#include "core/hash.hpp"
 
 namespace roctomap::nn {
 namespace {
@@ -20,7 +21,10 @@ namespace {
 static_assert(std::endian::native == std::endian::little, "the checksum is defined over little-endian float32 bytes");
 
 // ---------------------------------------------------------------- HDF5 plumbing
-// (Handle and QuietHdf5: nn/hdf5_handle.hpp)
+// (Handle and QuietHdf5: core/hdf5_handle.hpp)
+using core::AtomicWrite;
+using core::Handle;
+using core::QuietHdf5;
 
 herr_t innermost_error(unsigned n, const H5E_error2_t* e, void* out) {
   if (n == 0 && e->desc && *e->desc) *static_cast<std::string*>(out) = e->desc;
@@ -104,16 +108,10 @@ void check_name(const File& f, const std::string& kind, const std::string& name)
 
 // ---------------------------------------------------------------- checksum
 
-// 64-bit FNV-1a.
+// 64-bit FNV-1a (core/hash.hpp) over the float32 bytes.
 struct Fnv1a {
-  uint64_t h = 0xcbf29ce484222325ull;
-  void add(const float* p, int64_t n) {
-    const auto* b = reinterpret_cast<const unsigned char*>(p);
-    for (int64_t i = 0, bytes = n * static_cast<int64_t>(sizeof(float)); i < bytes; ++i) {
-      h ^= b[i];
-      h *= 0x100000001b3ull;
-    }
-  }
+  uint64_t h = core::kFnvOffset;
+  void add(const float* p, int64_t n) { h = core::fnv1a(p, static_cast<size_t>(n) * sizeof(float), h); }
 };
 
 std::string hex(uint64_t v) {

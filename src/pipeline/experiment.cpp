@@ -17,19 +17,20 @@
 #include "mapping/map_eval.hpp"
 #include "mapping/map_export.hpp"
 #include "mapping/mapping_run.hpp"
-#include "nn/atomic_file.hpp"
+#include "core/atomic_file.hpp"
+#include "core/hash.hpp"
 #include "nn/models/fusion_lstm.hpp"
 #include "nn/weights_io.hpp"
 #include "pipeline/infer_run.hpp"
 #include "pipeline/stage.hpp"
 #include "sim/simulate.hpp"
-#include "train/classes.hpp"
+#include "core/classes.hpp"
 #include "train/detector_eval.hpp"
-#include "train/image.hpp"
+#include "core/image.hpp"
 #include "train/kitti_samples.hpp"
 #include "train/mapping_samples.hpp"
 #include "train/observations.hpp"
-#include "train/plot.hpp"
+#include "core/plot.hpp"
 
 namespace roctomap::pipeline {
 namespace fs = std::filesystem;
@@ -40,7 +41,7 @@ namespace {
 std::string sub(const ExperimentConfig& c, const std::string& name) { return (fs::path(c.out_dir) / name).string(); }
 
 void write_text(const std::string& path, const std::string& text) {
-  nn::AtomicWrite w(path);
+  core::AtomicWrite w(path);
   {
     std::ofstream out(w.temp(), std::ios::binary);
     out << text;
@@ -198,7 +199,7 @@ json train_fusion_stage(const ExperimentConfig& c, const std::string& root, cons
   if (c.background_fraction >= 0) rc.recorder.background_fraction = c.background_fraction;
   rc.progress = c.progress;
   const std::string cache = (fs::path(dir) / "observations.h5").string();
-  const std::string inputs = json{{"detector", file_fingerprint(detector_path)},
+  const std::string inputs = json{{"detector", core::file_fingerprint(detector_path)},
                                   {"root", fs::absolute(root).string()},
                                   {"days", days},
                                   {"resolution", resolution},
@@ -448,7 +449,7 @@ std::vector<StageTime> run_experiment(const ExperimentConfig& c) {
 
   // 3. Fine-tuning on the training days
   const std::string det_dir = sub(c, "detector");
-  const json det_in = {{"pretrained", file_fingerprint(pre_weights)}, {"data", data_fp}, {"days", train_days},
+  const json det_in = {{"pretrained", core::file_fingerprint(pre_weights)}, {"data", data_fp}, {"days", train_days},
                        {"scan_stride", c.finetune_scan_stride}, {"train", train_config_json(c.finetune)}};
   times.push_back(run_stage("fine-tune detector", det_dir, det_in, [&](bool resume) {
     return finetune_detector(c, root, train_days, pre_weights, det_dir, resume);
@@ -466,7 +467,7 @@ std::vector<StageTime> run_experiment(const ExperimentConfig& c) {
 
   // 5. Nap-LSTM training on the training days
   const std::string fusion_dir = sub(c, "fusion");
-  const json fusion_in = {{"detector", file_fingerprint(det_weights)}, {"data", data_fp}, {"days", train_days},
+  const json fusion_in = {{"detector", core::file_fingerprint(det_weights)}, {"data", data_fp}, {"days", train_days},
                           {"groundtruth", gt_in}, {"settings", settings_json(c)["fusion"]},
                           {"background_fraction", c.background_fraction}, {"seed", c.seed}};
   times.push_back(run_stage("train fusion", fusion_dir, fusion_in, [&](bool resume) {
@@ -477,7 +478,7 @@ std::vector<StageTime> run_experiment(const ExperimentConfig& c) {
   // 6. Mapping the test days with every method and the MNTD sweep, in one pass
   const std::string maps_dir = sub(c, "maps");
   const std::vector<MapOutput> outputs = map_outputs(c, maps_dir, resolution);
-  json map_in = {{"detector", file_fingerprint(det_weights)}, {"fusion", file_fingerprint(fusion_weights)},
+  json map_in = {{"detector", core::file_fingerprint(det_weights)}, {"fusion", core::file_fingerprint(fusion_weights)},
                  {"data", data_fp}, {"days", test_days}, {"stride", c.test_scan_stride}, {"mntd", c.mntd},
                  {"sweep", c.mntd_sweep}};
   times.push_back(run_stage("map test days", maps_dir, map_in, [&](bool) {

@@ -14,9 +14,10 @@
 
 #include "mapping/map_export.hpp"
 #include "mapping/mapping_run.hpp"
-#include "nn/atomic_file.hpp"
-#include "train/image.hpp"
+#include "core/atomic_file.hpp"
+#include "core/image.hpp"
 #include "train/progress.hpp"
+#include "core/timing.hpp"
 
 namespace roctomap::pipeline {
 namespace fs = std::filesystem;
@@ -45,7 +46,7 @@ void take_occupancy(std::vector<mapping::CellView>& cells, const mapping::Semant
 }
 
 void write_file(const std::string& path, const std::string& text) {
-  nn::AtomicWrite w(path);
+  core::AtomicWrite w(path);
   std::FILE* f = std::fopen(w.temp().c_str(), "wb");
   const bool ok = f && std::fwrite(text.data(), 1, text.size(), f) == text.size();
   const bool closed = f && std::fclose(f) == 0;
@@ -152,7 +153,7 @@ InferSummary run_infer(const InferConfig& config, const mapping::Detector& detec
   cb.scan = [&](const mapping::ScanRecord& r) {
     const auto t0 = std::chrono::steady_clock::now();
     for (size_t m = 1; m < maps.size(); ++m) maps[m]->fuse(r.observations);
-    const double follow_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    const double follow_ms = core::ms_since(t0);
     const mapping::DetectorTimings& d = r.detection.timings;
     const mapping::ScanTimings& t = r.timings;
     const double scan_ms = d.total_ms + t.total_ms;

@@ -5,29 +5,10 @@
 #include <fstream>
 #include <sstream>
 
-#include "nn/atomic_file.hpp"
+#include "core/atomic_file.hpp"
 
 namespace roctomap::pipeline {
 namespace fs = std::filesystem;
-
-std::string fingerprint(const std::string& text) {
-  uint64_t h = 14695981039346656037ull;
-  for (const unsigned char c : text) {
-    h ^= c;
-    h *= 1099511628211ull;
-  }
-  char hex[17];
-  std::snprintf(hex, sizeof hex, "%016llx", static_cast<unsigned long long>(h));
-  return hex;
-}
-
-std::string file_fingerprint(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return "";
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  return fingerprint(ss.str());
-}
 
 nlohmann::json read_stage(const std::string& dir) {
   const fs::path p = fs::path(dir) / "stage.json";
@@ -49,7 +30,7 @@ void mark_stage_done(const std::string& dir, const nlohmann::json& inputs, doubl
                      const nlohmann::json& outputs) {
   fs::create_directories(dir);
   const std::string path = (fs::path(dir) / "stage.json").string();
-  nn::AtomicWrite w(path);
+  core::AtomicWrite w(path);
   {
     std::ofstream out(w.temp());
     out << nlohmann::json{{"inputs", inputs}, {"seconds", seconds}, {"outputs", outputs}}.dump(2) << '\n';

@@ -8,11 +8,6 @@
 
 namespace roctomap::pipeline {
 
-// A stable 64-bit hash (FNV-1a) of a text, as 16 hex digits.
-std::string fingerprint(const std::string& text);
-// The fingerprint of a file's bytes ("" when it cannot be read).
-std::string file_fingerprint(const std::string& path);
-
 // Whether DIR/stage.json exists and records `inputs` (any JSON: settings and
 // the fingerprints of upstream stages).
 bool stage_done(const std::string& dir, const nlohmann::json& inputs);

@@ -3,4 +3,4 @@
 file(GLOB ROCTOMAP_SIM_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 add_library(roctomap_sim ${ROCTOMAP_SIM_SOURCES})
 target_include_directories(roctomap_sim PUBLIC ${PROJECT_SOURCE_DIR}/src)
-target_link_libraries(roctomap_sim PUBLIC roctomap_data roctomap_image OpenMP::OpenMP_CXX)
+target_link_libraries(roctomap_sim PUBLIC roctomap_data roctomap_core OpenMP::OpenMP_CXX)

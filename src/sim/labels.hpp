@@ -5,7 +5,7 @@
 #include <cstdint>
 #include <string>
 
-#include "train/classes.hpp"
+#include "core/classes.hpp"
 
 namespace roctomap::sim {
 

@@ -9,7 +9,7 @@
 #include <nlohmann/json.hpp>
 #include <stdexcept>
 
-#include "nn/atomic_file.hpp"
+#include "core/atomic_file.hpp"
 #include "sim/bev.hpp"
 #include "sim/hash_rng.hpp"
 #include "sim/labels.hpp"
@@ -255,7 +255,7 @@ SimSummary simulate_dataset(const SimConfig& cfg, const std::string& out_dir, co
   sum.mean_points_per_scan = sum.scans ? static_cast<double>(total_points) / sum.scans : 0.0;
   sum.wall_seconds = seconds_since(t_start);
   const std::string summary_path = (fs::path(out_dir) / "summary.json").string();
-  nn::AtomicWrite out(summary_path);
+  core::AtomicWrite out(summary_path);
   write_text(out.temp(), summary_json(sum).dump(2) + "\n");
   out.commit();
   return sum;

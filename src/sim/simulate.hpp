@@ -19,7 +19,7 @@
 
 #include "sim/hdl32_sensor.hpp"
 #include "sim/parking_lot.hpp"
-#include "train/classes.hpp"
+#include "core/classes.hpp"
 
 namespace roctomap::sim {
 

@@ -5,7 +5,7 @@
 #include <cstdio>
 
 #include "data/semantickitti.hpp"
-#include "train/classes.hpp"
+#include "core/classes.hpp"
 
 namespace roctomap {
 namespace {

@@ -10,9 +10,9 @@
 
 #include "nn/optim.hpp"
 #include "nn/weights_io.hpp"
-#include "train/classes.hpp"
+#include "core/classes.hpp"
 #include "train/metrics_csv.hpp"
-#include "train/plot.hpp"
+#include "core/plot.hpp"
 #include "train/progress.hpp"
 
 namespace roctomap {

@@ -11,9 +11,9 @@
 #include <numeric>
 
 #include "nn/optim.hpp"
-#include "train/classes.hpp"
+#include "core/classes.hpp"
 #include "train/metrics_csv.hpp"
-#include "train/plot.hpp"
+#include "core/plot.hpp"
 #include "train/progress.hpp"
 
 namespace roctomap {

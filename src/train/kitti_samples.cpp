@@ -2,7 +2,7 @@
 
 #include "data/hdl32.hpp"
 #include "data/kitti_object.hpp"
-#include "train/classes.hpp"
+#include "core/classes.hpp"
 
 namespace roctomap {
 namespace {

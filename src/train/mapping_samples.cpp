@@ -5,7 +5,7 @@
 
 #include "data/semantickitti.hpp"
 #include "nn/rng.hpp"
-#include "train/classes.hpp"
+#include "core/classes.hpp"
 
 namespace roctomap {
 

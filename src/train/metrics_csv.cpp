@@ -4,7 +4,7 @@
 #include <fstream>
 #include <stdexcept>
 
-#include "nn/atomic_file.hpp"
+#include "core/atomic_file.hpp"
 
 namespace roctomap {
 
@@ -16,7 +16,7 @@ void MetricsCsv::add(const std::vector<double>& row) {
 }
 
 void MetricsCsv::write(const std::string& path) const {
-  const std::string tmp = nn::temp_path_for(path);
+  const std::string tmp = core::temp_path_for(path);
   {
     std::ofstream f(tmp);
     if (!f) throw std::runtime_error(path + ": cannot write");
@@ -32,7 +32,7 @@ void MetricsCsv::write(const std::string& path) const {
     }
     if (!f) throw std::runtime_error(path + ": write failed");
   }
-  nn::commit_atomic(tmp, path);
+  core::commit_atomic(tmp, path);
 }
 
 }  // namespace roctomap

@@ -1,5 +1,5 @@
 #include "train/observations.hpp"
-#include "nn/hdf5_handle.hpp"
+#include "core/hdf5_handle.hpp"
 
 #include <hdf5.h>
 #include <spdlog/spdlog.h>
@@ -12,7 +12,8 @@
 #include <utility>
 
 #include "data/types.hpp"
-#include "nn/atomic_file.hpp"
+#include "core/atomic_file.hpp"
+#include "core/hash.hpp"
 #include "train/progress.hpp"
 
 namespace roctomap {
@@ -39,8 +40,8 @@ bool is_object(int32_t label) { return label == kCar || label == kPedestrian || 
 
 // ------------------------------------------------------------- HDF5 plumbing
 
-using nn::Handle;
-using nn::QuietHdf5;
+using core::Handle;
+using core::QuietHdf5;
 
 struct H5File {
   std::string path;  // named by every error
@@ -51,12 +52,6 @@ struct H5File {
   }
 };
 
-// 64-bit FNV-1a over bytes, folded per dataset into the file's checksum.
-uint64_t fnv1a(const void* data, size_t bytes, uint64_t h) {
-  const auto* p = static_cast<const unsigned char*>(data);
-  for (size_t i = 0; i < bytes; ++i) h = (h ^ p[i]) * 0x100000001b3ull;
-  return h;
-}
 // Faster: 8 bytes per multiply (the features are most of the file).
 uint64_t checksum_words(const void* data, size_t bytes, uint64_t h) {
   const auto* p = static_cast<const unsigned char*>(data);
@@ -66,7 +61,7 @@ uint64_t checksum_words(const void* data, size_t bytes, uint64_t h) {
     std::memcpy(&w, p + i, 8);
     h = mix(h ^ w);
   }
-  return fnv1a(p + i, bytes - i, h);
+  return core::fnv1a(p + i, bytes - i, h);  // FNV-1a over the tail
 }
 
 void write_string_attr(const H5File& f, const char* name, const std::string& value) {
@@ -355,8 +350,8 @@ void save_observations(const std::string& path, const ObservationSet& set, const
       static_cast<int64_t>(set.time.size()) != N || static_cast<int64_t>(set.frame.size()) != N ||
       static_cast<int64_t>(set.target.size()) != N)
     throw std::invalid_argument("save_observations: inconsistent set");
-  nn::check_output_dir(path);
-  nn::AtomicWrite w(path);
+  core::check_output_dir(path);
+  core::AtomicWrite w(path);
   {
     QuietHdf5 quiet;
     Handle file(H5Fcreate(w.temp().c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT), H5Fclose);

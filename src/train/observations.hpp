@@ -28,7 +28,7 @@
 #include "mapping/ground_truth.hpp"
 #include "mapping/mapping_run.hpp"
 #include "mapping/semantic_map.hpp"
-#include "train/classes.hpp"
+#include "core/classes.hpp"
 
 namespace roctomap {
 

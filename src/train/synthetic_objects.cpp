@@ -3,7 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
-#include "train/classes.hpp"
+#include "core/classes.hpp"
 
 namespace roctomap {
 namespace {

@@ -16,7 +16,7 @@
 #include <sstream>
 
 #include "data/kitti_object.hpp"
-#include "train/classes.hpp"
+#include "core/classes.hpp"
 #include "common/data_testing.hpp"
 #include "common/temp_dir_test.hpp"
 

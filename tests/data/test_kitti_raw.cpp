@@ -17,7 +17,7 @@
 #include "data/kitti_raw.hpp"
 #include "data/oxts.hpp"
 #include "data/tracklets.hpp"
-#include "train/classes.hpp"
+#include "core/classes.hpp"
 #include "common/data_testing.hpp"
 
 namespace fs = std::filesystem;

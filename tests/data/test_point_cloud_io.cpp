@@ -10,7 +10,7 @@
 #include <random>
 
 #include "data/point_cloud_io.hpp"
-#include "train/classes.hpp"
+#include "core/classes.hpp"
 #include "common/data_testing.hpp"
 
 namespace fs = std::filesystem;

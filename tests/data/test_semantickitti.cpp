@@ -11,7 +11,7 @@
 
 #include "data/semantickitti.hpp"
 #include "data/velodyne_bin.hpp"
-#include "train/classes.hpp"
+#include "core/classes.hpp"
 #include "common/data_testing.hpp"
 
 namespace fs = std::filesystem;

@@ -11,7 +11,7 @@
 #include "mapping/bundle.hpp"
 #include "nn/rng.hpp"
 #include "nn/weights_io.hpp"
-#include "train/classes.hpp"
+#include "core/classes.hpp"
 
 using namespace roctomap;
 using namespace roctomap::mapping;

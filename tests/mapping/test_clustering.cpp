@@ -17,7 +17,7 @@
 #include "data/kitti_object.hpp"
 #include "mapping/clustering.hpp"
 #include "mapping/ground.hpp"
-#include "train/classes.hpp"
+#include "core/classes.hpp"
 #include "common/data_testing.hpp"
 
 namespace fs = std::filesystem;

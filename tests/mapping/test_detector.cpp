@@ -12,7 +12,7 @@
 #include "common/temp_dir_test.hpp"
 #include "mapping/detector.hpp"
 #include "nn/weights_io.hpp"
-#include "train/classes.hpp"
+#include "core/classes.hpp"
 #include "train/detector_training.hpp"
 
 using namespace roctomap;

@@ -12,7 +12,7 @@
 
 #include "data/kitti_object.hpp"
 #include "mapping/ground.hpp"
-#include "train/classes.hpp"
+#include "core/classes.hpp"
 
 namespace fs = std::filesystem;
 using namespace roctomap;

@@ -11,7 +11,7 @@
 #include "data/semantickitti.hpp"
 #include "data/velodyne_bin.hpp"
 #include "mapping/ground_truth.hpp"
-#include "train/classes.hpp"
+#include "core/classes.hpp"
 
 namespace fs = std::filesystem;
 using namespace roctomap;

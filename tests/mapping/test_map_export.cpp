@@ -14,7 +14,7 @@
 #include "common/data_testing.hpp"
 #include "common/temp_dir_test.hpp"
 #include "mapping/map_export.hpp"
-#include "train/classes.hpp"
+#include "core/classes.hpp"
 
 using namespace roctomap;
 using namespace roctomap::mapping;

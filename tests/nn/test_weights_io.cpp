@@ -16,7 +16,7 @@
 #include <random>
 #include <sstream>
 
-#include "nn/atomic_file.hpp"
+#include "core/atomic_file.hpp"
 #include "nn/optim.hpp"
 #include "nn/rng.hpp"
 #include "nn/weights_io.hpp"
@@ -24,6 +24,7 @@
 
 namespace fs = std::filesystem;
 using namespace roctomap::nn;
+using namespace roctomap::core;  // the atomic writes under the weight files
 
 namespace {
 

@@ -23,7 +23,7 @@
 #include "sim/parking_lot.hpp"
 #include "sim/scene.hpp"
 #include "sim/simulate.hpp"
-#include "train/image.hpp"
+#include "core/image.hpp"
 
 namespace roctomap::sim {
 namespace {

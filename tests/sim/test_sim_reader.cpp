@@ -8,7 +8,7 @@
 #include "data/class_map.hpp"
 #include "data/semantickitti.hpp"
 #include "sim/simulate.hpp"
-#include "train/classes.hpp"
+#include "core/classes.hpp"
 
 namespace fs = std::filesystem;
 using namespace roctomap;

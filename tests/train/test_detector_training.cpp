@@ -6,7 +6,7 @@
 #include <filesystem>
 
 #include "nn/weights_io.hpp"
-#include "train/classes.hpp"
+#include "core/classes.hpp"
 #include "train/detector_training.hpp"
 
 namespace fs = std::filesystem;

@@ -4,7 +4,7 @@
 #include <gtest/gtest.h>
 
 #include "common/data_testing.hpp"
-#include "train/classes.hpp"
+#include "core/classes.hpp"
 #include "train/kitti_samples.hpp"
 
 using namespace roctomap;

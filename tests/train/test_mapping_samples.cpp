@@ -13,7 +13,7 @@
 #include "mapping/clustering.hpp"
 #include "mapping/ground.hpp"
 #include "sim/simulate.hpp"
-#include "train/classes.hpp"
+#include "core/classes.hpp"
 #include "train/detector_eval.hpp"
 #include "train/mapping_samples.hpp"
 

@@ -1,4 +1,4 @@
-#include "nn/atomic_file.hpp"
+#include "core/atomic_file.hpp"
 
 #include <fcntl.h>
 #include <sys/stat.h>
@@ -10,7 +10,7 @@
 #include <cstring>
 #include <stdexcept>
 
-namespace roctomap::nn {
+namespace roctomap::core {
 namespace {
 
 std::string dir_of(const std::string& path) {
@@ -95,4 +95,4 @@ void AtomicWrite::commit() {
   commit_atomic(temp_, path_);
 }
 
-}  // namespace roctomap::nn
+}  // namespace roctomap::core

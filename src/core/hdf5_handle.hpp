@@ -7,7 +7,7 @@
 
 #include <utility>
 
-namespace roctomap::nn {
+namespace roctomap::core {
 
 class QuietHdf5 {
  public:
@@ -64,4 +64,4 @@ class Handle {
   Closer close_ = nullptr;
 };
 
-}  // namespace roctomap::nn
+}  // namespace roctomap::core

@@ -4,7 +4,7 @@
 #include <string>
 #include <vector>
 
-#include "train/image.hpp"
+#include "core/image.hpp"
 
 namespace roctomap {
 

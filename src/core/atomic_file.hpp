@@ -4,7 +4,7 @@
 // either the old file or the complete new one, never a partial file.
 #include <string>
 
-namespace roctomap::nn {
+namespace roctomap::core {
 
 // A fresh name next to path: "<dir>/.<name>.tmp.<pid>.<n>". Same directory, so
 // the rename in commit_atomic stays on one filesystem.
@@ -39,4 +39,4 @@ class AtomicWrite {
   bool committed_ = false;
 };
 
-}  // namespace roctomap::nn
+}  // namespace roctomap::core

@@ -1,4 +1,4 @@
-#include "train/image.hpp"
+#include "core/image.hpp"
 
 #include <png.h>
 
@@ -11,7 +11,7 @@
 #include <cstring>
 #include <stdexcept>
 
-#include "nn/atomic_file.hpp"
+#include "core/atomic_file.hpp"
 
 namespace roctomap {
 namespace {
@@ -299,7 +299,7 @@ void write_png(const Image& img, const std::string& path) {
   if (img.width() == 0 || img.height() == 0)
     throw std::runtime_error("cannot write '" + path + "': empty image " + std::to_string(img.width()) + "x" +
                              std::to_string(img.height()));
-  nn::AtomicWrite out(path);  // removes the temp file unless committed
+  core::AtomicWrite out(path);  // removes the temp file unless committed
   std::FILE* f = std::fopen(out.temp().c_str(), "wb");
   if (f == nullptr)
     throw std::runtime_error("cannot write '" + path + "': cannot create '" + out.temp() + "': " +

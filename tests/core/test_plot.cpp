@@ -10,8 +10,8 @@
 #include <iterator>
 #include <limits>
 
-#include "train/image.hpp"
-#include "train/plot.hpp"
+#include "core/image.hpp"
+#include "core/plot.hpp"
 #include "common/temp_dir_test.hpp"
 
 namespace fs = std::filesystem;

@@ -1,4 +1,4 @@
-#include "train/plot.hpp"
+#include "core/plot.hpp"
 
 #include <algorithm>
 #include <cmath>
