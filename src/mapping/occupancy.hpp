@@ -1,7 +1,7 @@
 #pragma once
 // Occupancy of the Recurrent-OctoMap (Sec. III-C): OctoMap's log-odds update
 // with ray casting, on an octomap::OcTree. The insertion path is ours and
-// faster than OcTree::insertPointCloud (see occupancy.cpp and
+// faster than OcTree::insertPointCloud (see occupancy_insert.cpp and
 // docs/DESIGN.md): with retention_s = 0 it gives exactly the tree that
 // insertPointCloud(cloud, origin, max_range, lazy_eval=false, discretize=false)
 // gives (tested).
@@ -22,6 +22,11 @@
 
 namespace roctomap::mapping {
 
+namespace detail {
+struct Retention;  // last-occupied times by 16^3-cell block (occupancy_detail.hpp)
+struct Workspace;  // the scan grid and the per-thread tree updaters (occupancy_workspace.hpp)
+}  // namespace detail
+
 struct OccupancyConfig {
   double resolution = 0.4;  // m (the paper's)
   double max_range = 60.0;  // m; a longer ray clears up to here and marks nothing (OctoMap's rule)
@@ -30,7 +35,7 @@ struct OccupancyConfig {
   double clamp_min = 0.1192, clamp_max = 0.971;
   double retention_s = 300.0;  // seconds; 0: plain OctoMap behaviour
   // A scan is marked in a dense bit grid of 16^3-cell blocks around its rays
-  // (occupancy.cpp); a scan that needs more blocks than this takes the general,
+  // (occupancy_insert.cpp); a scan that needs more blocks than this takes the general,
   // slower path (same result).
   size_t max_grid_blocks = 32768;  // 1 KiB each
 };
@@ -89,7 +94,7 @@ class OccupancyMap {
   double last_occupied(const octomap::OcTreeKey& key) const;
   size_t memory_bytes() const;  // tree plus retention bookkeeping
 
-  // Serialisation: the tree as OctoMap's full .ot stream (float log-odds,
+  // Serialisation (occupancy_file.cpp): the tree as OctoMap's full .ot stream (float log-odds,
   // lossless; writeBinary would keep only free/occupied bits) and the
   // retention times as packed keys and times.
   void write(std::ostream& tree_stream, std::vector<uint64_t>* keys, std::vector<double>* times) const;
@@ -105,15 +110,15 @@ class OccupancyMap {
   }
 
  private:
-  struct Retention;  // last-occupied times by 16^3-cell block
-  struct Workspace;  // the scan grid and the per-thread tree updaters
+  // The same result without the scan grid: OctoMap's key sets, then
+  // updateNode per key (occupancy_insert.cpp).
   void insert_general(const float* points_world, size_t n, const Eigen::Vector3d& origin, double time,
                       ScanInsertion* out);
 
   OccupancyConfig config_;
   std::unique_ptr<octomap::OcTree> tree_;
-  std::unique_ptr<Retention> retention_;
-  std::unique_ptr<Workspace> work_;
+  std::unique_ptr<detail::Retention> retention_;
+  std::unique_ptr<detail::Workspace> work_;
 };
 
 }  // namespace roctomap::mapping
