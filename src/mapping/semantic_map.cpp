@@ -16,6 +16,7 @@
 #include <unordered_map>
 #include <utility>
 
+#include "mapping/cell_pooling.hpp"
 #include "mapping/cell_store.hpp"
 #include "mapping/fusion.hpp"
 #include "core/atomic_file.hpp"
@@ -37,13 +38,8 @@ struct SemanticMap::Impl {
   ScanObservations obs;
   std::vector<float> world;                        // [n, 3]
   ScanInsertion insertion;
-  std::unordered_map<uint64_t, int32_t> scan_cell;  // packed key -> observation row
-  std::vector<uint64_t> packed;                    // [M]
-  std::vector<int32_t> point_cell;                 // [n] observation row, -1 when not inserted
-  std::vector<int32_t> offset, fill;               // [M + 1], [M]
-  std::vector<int32_t> detection_rows;             // detector rows of the cells' points, grouped by cell
+  CellPooling pooling;                             // Eq. 7
   std::vector<uint32_t> slots;                     // [M]
-  nn::Tensor features_buf, probs_buf;              // flat, grown as needed
 };
 
 namespace {
@@ -53,12 +49,6 @@ using core::ms_since;
 
 constexpr int64_t kClasses = 4;  // CellView::probs
 
-// A [rows, cols] view of the front of a flat buffer, grown when too small.
-nn::Tensor front_rows(nn::Tensor& flat, int64_t rows, int64_t cols) {
-  const int64_t n = rows * cols, have = flat.data() ? flat.numel() : 0;
-  if (have < std::max<int64_t>(n, 1)) flat = nn::Tensor::empty(nn::Shape{std::max<int64_t>(n, have + have / 2)});
-  return flat.rows_view(0, n).reshape(nn::Shape{rows, cols});
-}
 
 // ---------------------------------------------------------------- HDF5 plumbing
 
@@ -248,6 +238,65 @@ void state_rows(const H5File& f, hid_t dataset, hsize_t begin, hsize_t count, hs
 
 // ---------------------------------------------------------------- the map
 
+namespace {
+
+// The detector's output for the scan: a row per point, S cluster rows plus
+// the background row of features [S + 1, F] and probabilities [S + 1, 4]; F
+// the LSTM's input width when there is one.
+void check_detection(const data::Scan& scan, const ScanDetection& detection, const nn::FusionLstm* lstm) {
+  const size_t n = scan.size();
+  const int64_t rows = detection.num_clusters() + 1;
+  const int64_t F = detection.features.cols();
+  if (detection.cluster_of.size() != n || detection.features.rows() != rows || detection.probs.rows() != rows ||
+      detection.probs.cols() != kClasses)
+    throw std::invalid_argument("SemanticMap::integrate: the detection does not match the scan (" + std::to_string(n) +
+                                " points, " + std::to_string(rows - 1) + " clusters)");
+  if (lstm && F != lstm->config().input)
+    throw std::invalid_argument("SemanticMap::integrate: detector features of width " + std::to_string(F) +
+                                ", the fusion LSTM takes " + std::to_string(lstm->config().input));
+}
+
+// Sec. III-C: the scan's points in the world frame, R x + T with the
+// odometry pose T_t (in double), as float [n, 3].
+void transform_to_world(const data::Scan& scan, const data::Pose& pose, std::vector<float>& world) {
+  const size_t n = scan.size();
+  world.resize(3 * n);
+  const Eigen::Matrix3d R = pose.linear();
+  const Eigen::Vector3d T = pose.translation();
+  for (size_t i = 0; i < n; ++i) {
+    const Eigen::Vector3d p = R * scan.point(i).cast<double>() + T;
+    for (int k = 0; k < 3; ++k) world[3 * i + k] = static_cast<float>(p[k]);
+  }
+}
+
+// Sec. III-D: the observed cells' slots in the store (a cell observed for
+// the first time gets a new one), then one batched step of the fusion over
+// all of them.
+void fuse_cells(const ScanObservations& obs, Fusion& fusion, CellStore& store, std::vector<uint32_t>& slots) {
+  slots.resize(obs.keys.size());
+  for (size_t c = 0; c < obs.keys.size(); ++c) slots[c] = store.find_or_add(OccupancyMap::pack(obs.keys[c]));
+  fusion.fuse(obs, slots, store);
+}
+
+// The step times and the insertion's counts and times (its per-point
+// vectors cleared).
+void report_timings(const ScanTimings& t, const ScanInsertion& insertion, ScanTimings& out) {
+  out.transform_ms = t.transform_ms;
+  out.insert_ms = t.insert_ms;
+  out.pooling_ms = t.pooling_ms;
+  out.fusion_ms = t.fusion_ms;
+  out.total_ms = t.total_ms;
+  out.insertion.occupied_updates = insertion.occupied_updates;
+  out.insertion.free_updates = insertion.free_updates;
+  out.insertion.retained = insertion.retained;
+  out.insertion.raycast_ms = insertion.raycast_ms;
+  out.insertion.update_ms = insertion.update_ms;
+  out.insertion.point_key.clear();
+  out.insertion.point_valid.clear();
+}
+
+}  // namespace
+
 SemanticMap::SemanticMap(const SemanticMapConfig& config, const nn::FusionLstm* lstm)
     : config_(config), lstm_(lstm), occupancy_(config.occupancy) {
   if (config.fusion != FusionType::kBayes) {
@@ -263,118 +312,31 @@ SemanticMap::SemanticMap(const SemanticMapConfig& config, const nn::FusionLstm* 
 const ScanObservations& SemanticMap::integrate(const data::Scan& scan, const data::Pose& pose,
                                                const ScanDetection& detection, double time, int64_t frame,
                                                ScanTimings* timings) {
+  check_detection(scan, detection, config_.fusion != FusionType::kBayes ? lstm_ : nullptr);
   Impl& m = *impl_;
-  const size_t n = scan.size();
-  const int64_t rows = detection.num_clusters() + 1;
-  const int64_t F = detection.features.cols();
-  if (detection.cluster_of.size() != n || detection.features.rows() != rows || detection.probs.rows() != rows ||
-      detection.probs.cols() != kClasses)
-    throw std::invalid_argument("SemanticMap::integrate: the detection does not match the scan (" + std::to_string(n) +
-                                " points, " + std::to_string(rows - 1) + " clusters)");
-  if (lstm_ && config_.fusion != FusionType::kBayes && F != lstm_->config().input)
-    throw std::invalid_argument("SemanticMap::integrate: detector features of width " + std::to_string(F) +
-                                ", the fusion LSTM takes " + std::to_string(lstm_->config().input));
   const auto t_start = Clock::now();
-
+  ScanTimings t;
   // Transform to the world frame (Sec. III-C: the odometry T_t).
   auto t0 = Clock::now();
-  m.world.resize(3 * n);
-  const Eigen::Matrix3d R = pose.linear();
-  const Eigen::Vector3d T = pose.translation();
-  for (size_t i = 0; i < n; ++i) {
-    const Eigen::Vector3d p = R * scan.point(i).cast<double>() + T;
-    for (int k = 0; k < 3; ++k) m.world[3 * i + k] = static_cast<float>(p[k]);
-  }
-  const double transform_ms = ms_since(t0);
-
-  // Occupancy: ray casting and the log-odds update (non-finite points skipped).
+  transform_to_world(scan, pose, m.world);
+  t.transform_ms = ms_since(t0);
+  // Insert into the occupancy: ray casting and the log-odds update.
   t0 = Clock::now();
-  occupancy_.insert(m.world.data(), n, T, time, &m.insertion);
-  const double insert_ms = ms_since(t0);
-
-  // Eq. 7: one observation per observed cell, the mean of its points' detector
-  // features and probabilities. Cells are numbered in the order of their first
-  // point; a cell's points are grouped by detector row, so a cell inside one
-  // cluster costs one row of the feature table, not one per point.
+  occupancy_.insert(m.world.data(), scan.size(), pose.translation(), time, &m.insertion);
+  t.insert_ms = ms_since(t0);
+  // Pool the point features per cell (Eq. 7, average pooling).
   t0 = Clock::now();
-  ScanObservations& obs = m.obs;
-  obs.keys.clear();
-  obs.points.clear();
-  obs.time = time;
-  obs.frame = frame;
-  m.packed.clear();
-  m.scan_cell.clear();
-  m.point_cell.assign(n, -1);
-  for (size_t i = 0; i < n; ++i) {
-    if (!m.insertion.point_valid[i]) continue;
-    const octomap::OcTreeKey& k = m.insertion.point_key[i];
-    const auto [it, added] = m.scan_cell.try_emplace(OccupancyMap::pack(k), static_cast<int32_t>(obs.keys.size()));
-    if (added) {
-      obs.keys.push_back(k);
-      m.packed.push_back(it->first);
-      obs.points.push_back(0);
-    }
-    ++obs.points[it->second];
-    m.point_cell[i] = it->second;
-  }
-  const auto M = static_cast<int64_t>(obs.keys.size());
-  m.offset.assign(M + 1, 0);
-  for (int64_t c = 0; c < M; ++c) m.offset[c + 1] = m.offset[c] + obs.points[c];
-  m.fill.assign(M, 0);
-  m.detection_rows.resize(m.offset[M]);
-  for (size_t i = 0; i < n; ++i)
-    if (const int32_t c = m.point_cell[i]; c >= 0) m.detection_rows[m.offset[c] + m.fill[c]++] = detection.row(i);
-  obs.features = front_rows(m.features_buf, M, F);
-  obs.probs = front_rows(m.probs_buf, M, kClasses);
-  const float* det_f = detection.features.data();
-  const float* det_p = detection.probs.data();
-#pragma omp parallel for schedule(dynamic, 256) if (M >= 1024)
-  for (int64_t c = 0; c < M; ++c) {
-    int32_t* r = m.detection_rows.data() + m.offset[c];
-    const int32_t count = obs.points[c];
-    std::sort(r, r + count);
-    float* f = obs.features.data() + c * F;
-    float* p = obs.probs.data() + c * kClasses;
-    std::fill(f, f + F, 0.0f);
-    std::fill(p, p + kClasses, 0.0f);
-    for (int32_t a = 0; a < count;) {
-      int32_t b = a + 1;
-      while (b < count && r[b] == r[a]) ++b;
-      const auto w = static_cast<float>(b - a);
-      const float* src_f = det_f + static_cast<int64_t>(r[a]) * F;
-      const float* src_p = det_p + static_cast<int64_t>(r[a]) * kClasses;
-      for (int64_t j = 0; j < F; ++j) f[j] += w * src_f[j];
-      for (int64_t j = 0; j < kClasses; ++j) p[j] += w * src_p[j];
-      a = b;
-    }
-    const float inv = 1.0f / static_cast<float>(count);
-    for (int64_t j = 0; j < F; ++j) f[j] *= inv;
-    for (int64_t j = 0; j < kClasses; ++j) p[j] *= inv;
-  }
-  const double pooling_ms = ms_since(t0);
-
-  // Fusion of the observations into the cells' payloads.
+  m.obs.time = time;
+  m.obs.frame = frame;
+  pool_cells(m.insertion, detection, m.pooling, m.obs);
+  t.pooling_ms = ms_since(t0);
+  // Fuse: one batched LSTM step (nap, lstm) or Eq. 1 (bayes) per observed cell.
   t0 = Clock::now();
-  m.slots.resize(M);
-  for (int64_t c = 0; c < M; ++c) m.slots[c] = m.store.find_or_add(m.packed[c]);
-  m.fusion.fuse(obs, m.slots, m.store);
-  const double fusion_ms = ms_since(t0);
-
-  if (timings) {
-    timings->transform_ms = transform_ms;
-    timings->insert_ms = insert_ms;
-    timings->pooling_ms = pooling_ms;
-    timings->fusion_ms = fusion_ms;
-    timings->total_ms = ms_since(t_start);
-    timings->insertion.occupied_updates = m.insertion.occupied_updates;
-    timings->insertion.free_updates = m.insertion.free_updates;
-    timings->insertion.retained = m.insertion.retained;
-    timings->insertion.raycast_ms = m.insertion.raycast_ms;
-    timings->insertion.update_ms = m.insertion.update_ms;
-    timings->insertion.point_key.clear();
-    timings->insertion.point_valid.clear();
-  }
-  return obs;
+  fuse_cells(m.obs, m.fusion, m.store, m.slots);
+  t.fusion_ms = ms_since(t0);
+  t.total_ms = ms_since(t_start);
+  if (timings) report_timings(t, m.insertion, *timings);
+  return m.obs;
 }
 
 double SemanticMap::fuse(const ScanObservations& obs) {
@@ -385,9 +347,7 @@ double SemanticMap::fuse(const ScanObservations& obs) {
                                 std::to_string(obs.features.cols()) + ", the fusion LSTM takes " +
                                 std::to_string(lstm_->config().input));
   const auto t0 = Clock::now();
-  m.slots.resize(M);
-  for (int64_t c = 0; c < M; ++c) m.slots[c] = m.store.find_or_add(OccupancyMap::pack(obs.keys[c]));
-  m.fusion.fuse(obs, m.slots, m.store);
+  fuse_cells(obs, m.fusion, m.store, m.slots);
   return ms_since(t0);
 }
 
@@ -429,14 +389,8 @@ bool SemanticMap::cell_state(const octomap::OcTreeKey& key, std::vector<float>* 
 
 size_t SemanticMap::memory_bytes() const {
   const Impl& m = *impl_;
-  const auto tensor_bytes = [](const nn::Tensor& t) { return t.data() ? t.numel() * sizeof(float) : 0; };
-  return occupancy_.memory_bytes() + m.store.memory_bytes() + m.fusion.memory_bytes() +
-         tensor_bytes(m.features_buf) + tensor_bytes(m.probs_buf) +
-         m.scan_cell.size() * 3 * sizeof(uint64_t) + m.scan_cell.bucket_count() * sizeof(void*) +
-         m.world.capacity() * sizeof(float) +
-         (m.point_cell.capacity() + m.offset.capacity() + m.fill.capacity() + m.detection_rows.capacity()) *
-             sizeof(int32_t) +
-         m.packed.capacity() * sizeof(uint64_t) + m.slots.capacity() * sizeof(uint32_t);
+  return occupancy_.memory_bytes() + m.store.memory_bytes() + m.fusion.memory_bytes() + m.pooling.memory_bytes() +
+         m.world.capacity() * sizeof(float) + m.slots.capacity() * sizeof(uint32_t);
 }
 
 size_t SemanticMap::payload_bytes_per_cell() const { return impl_->store.payload_bytes_per_cell(); }
