@@ -111,7 +111,7 @@ class OccupancyMap {
 
  private:
   // The same result without the scan grid: OctoMap's key sets, then
-  // updateNode per key (occupancy_insert.cpp).
+  // updateNode per key (occupancy_general.cpp).
   void insert_general(const float* points_world, size_t n, const Eigen::Vector3d& origin, double time,
                       ScanInsertion* out);
 

@@ -1,7 +1,7 @@
 #pragma once
 // Private to OccupancyMap (occupancy*.cpp): the block layout that the
-// insertion, the retention times and the file I/O share, and the retention
-// times themselves.
+// insertion, the retention times and the file I/O share, what both insertion
+// paths do per point, and the retention times.
 //
 // A block is a 16^3-cell cube of the tree, i.e. a depth-12 subtree. Its 4096
 // cells are numbered in Morton order (x at bit 0, y at 1, z at 2: OctoMap's
@@ -9,6 +9,7 @@
 // depth-first order.
 #include <array>
 #include <bit>
+#include <cmath>
 #include <cstdint>
 #include <unordered_map>
 #include <vector>
@@ -62,6 +63,39 @@ inline void set_parameters(octomap::OcTree& t, const OccupancyConfig& c) {
   t.setProbMiss(c.prob_miss);
   t.setClampingThresMin(c.clamp_min);
   t.setClampingThresMax(c.clamp_max);
+}
+
+// One point under OccupancyOcTreeBase::computeUpdate's rule (no bounding
+// box), with OctoMap's own vector arithmetic: within max_range the ray ends
+// at the point, which is occupied; beyond, the ray is cut at max_range and
+// marks nothing. kind: 0 no ray (non-finite), 1 ray only, 2 ray and occupied
+// endpoint.
+inline uint8_t classify(const octomap::OcTree& tree, const octomap::point3d& origin, double max_range, const float* q,
+                        octomap::point3d& end, octomap::OcTreeKey& key, uint8_t& valid) {
+  valid = 0;
+  if (!std::isfinite(q[0]) || !std::isfinite(q[1]) || !std::isfinite(q[2])) return 0;
+  const octomap::point3d p(q[0], q[1], q[2]);
+  const bool key_ok = key_checked(tree, p, key);
+  if (max_range < 0.0 || (p - origin).norm() <= max_range) {
+    end = p;
+    valid = key_ok;
+    // A ray to a point outside the tree is none: computeRayKeys refuses it
+    // (and its key computation is undefined for coordinates far outside).
+    return key_ok ? 2 : 0;
+  }
+  const octomap::point3d direction = (p - origin).normalized();
+  end = origin + direction * float(max_range);
+  return 1;
+}
+
+// The result of one scan, cleared, with room for n points (in *out, or in
+// local when the caller wants none).
+inline ScanInsertion& start_insertion(ScanInsertion* out, ScanInsertion& local, size_t n) {
+  ScanInsertion& ins = out ? *out : local;
+  ins = ScanInsertion{};
+  ins.point_key.assign(n, octomap::OcTreeKey(0, 0, 0));
+  ins.point_valid.assign(n, 0);
+  return ins;
 }
 
 // Last-occupied times, per block: which cells have one (has) and the times in

@@ -14,7 +14,9 @@
 //      block doing what updateNode does per cell (4 levels, not 16, and each
 //      node pruned or re-maxed once, not once per cell), each thread counting
 //      nodes into its own Updater; then the ancestors are pruned or given
-//      their children's maximum, bottom up.
+//      their children's maximum, bottom up (occupancy_tree_update.cpp).
+//   4. Retention: the scan's time for every cell updated as occupied.
+// A scan the grid cannot take goes the general way (occupancy_general.cpp).
 #include <omp.h>
 
 #include <algorithm>
@@ -35,58 +37,19 @@ namespace roctomap::mapping {
 namespace {
 
 using octomap::OcTreeKey;
-using octomap::OcTreeNode;
 using octomap::point3d;
 using core::ms_since;
 using detail::kBlockBits;
-using detail::kBlockDepth;
 using detail::kBlockWords;
 using detail::kMaxVal;
-using detail::kTreeDepth;
 using detail::kWords;
 using detail::Retention;
 using detail::Workspace;
-
-// One point under OccupancyOcTreeBase::computeUpdate's rule (no bounding
-// box), with OctoMap's own vector arithmetic: within max_range the ray ends
-// at the point, which is occupied; beyond, the ray is cut at max_range and
-// marks nothing. kind: 0 no ray (non-finite), 1 ray only, 2 ray and occupied
-// endpoint.
-inline uint8_t classify(const octomap::OcTree& tree, const point3d& origin, double max_range, const float* q,
-                        point3d& end, OcTreeKey& key, uint8_t& valid) {
-  valid = 0;
-  if (!std::isfinite(q[0]) || !std::isfinite(q[1]) || !std::isfinite(q[2])) return 0;
-  const point3d p(q[0], q[1], q[2]);
-  const bool key_ok = key_checked(tree, p, key);
-  if (max_range < 0.0 || (p - origin).norm() <= max_range) {
-    end = p;
-    valid = key_ok;
-    // A ray to a point outside the tree is none: computeRayKeys refuses it
-    // (and its key computation is undefined for coordinates far outside).
-    return key_ok ? 2 : 0;
-  }
-  const point3d direction = (p - origin).normalized();
-  end = origin + direction * float(max_range);
-  return 1;
-}
-
-// Protected members of an OcTree, through pointers to members formed in a
-// derived class (the map's tree is a plain OcTree, as read() must allow).
-struct TreeAccess : octomap::OcTree {
-  static OcTreeNode*& root_of(octomap::OcTree& t) { return t.*(&TreeAccess::root); }
-  static size_t& size_of(octomap::OcTree& t) { return t.*(&TreeAccess::tree_size); }
-  static bool& size_changed_of(octomap::OcTree& t) { return t.*(&TreeAccess::size_changed); }
-};
-
-// The result of one scan, cleared, with room for n points (in *out, or in
-// local when the caller wants none).
-ScanInsertion& start_insertion(ScanInsertion* out, ScanInsertion& local, size_t n) {
-  ScanInsertion& ins = out ? *out : local;
-  ins = ScanInsertion{};
-  ins.point_key.assign(n, OcTreeKey(0, 0, 0));
-  ins.point_valid.assign(n, 0);
-  return ins;
-}
+using detail::classify;
+using detail::start_insertion;
+using detail::make_block_nodes;  // steps 3a-3c: occupancy_tree_update.cpp
+using detail::update_blocks;
+using detail::prune_ancestors;
 
 // Each point's ray end and kind (classify), and the grid's extent: two cells
 // wider than the rays' end cells on every side (the DDA may step past an end
@@ -219,92 +182,6 @@ void select_updates(const Retention& retention_times, double retention, double t
   std::sort(touched.begin(), touched.end(), [](const auto& a, const auto& b) { return a.id < b.id; });
 }
 
-// 3a. The block nodes and their ancestors, serially and as updateNode would
-// make them (depth first, so each ancestor is listed once, in w.ancestors).
-// A block whose every update stops at updateNode's early abort in a pruned
-// node is skipped.
-void make_block_nodes(octomap::OcTree& tree, Workspace& w) {
-  const uint64_t* grid = w.grid.data();
-  const float hit = tree.getProbHitLog(), miss = tree.getProbMissLog();
-  const float cmin = tree.getClampingThresMinLog(), cmax = tree.getClampingThresMaxLog();
-  for (auto& a : w.ancestors) a.clear();
-  std::array<OcTreeNode*, kBlockDepth> last{};
-  OcTreeNode*& root = TreeAccess::root_of(tree);
-  bool root_just_created = false;
-  if (!w.touched.empty() && !root) {
-    root = new OcTreeNode();
-    ++TreeAccess::size_of(tree);
-    TreeAccess::size_changed_of(tree) = true;
-    root_just_created = true;
-  }
-  for (auto& t : w.touched) {
-    const OcTreeKey base = detail::block_base(t.id);
-    const uint64_t* fw = grid + size_t(t.index) * kBlockWords;
-    bool any_free = false, any_occ = false;
-    for (int i = 0; i < kWords; ++i) {
-      any_free |= fw[i] != 0;
-      any_occ |= fw[kWords + i] != 0;
-    }
-    OcTreeNode* node = root;
-    bool just = root_just_created;
-    root_just_created = false;
-    for (int d = 0; d < kBlockDepth && !t.skip; ++d) {
-      const unsigned pos = octomap::computeChildIdx(base, kTreeDepth - 1 - d);
-      bool child_just = false;
-      if (!tree.nodeChildExists(node, pos)) {
-        if (!tree.nodeHasChildren(node) && !just) {  // a pruned node
-          const float v = node->getLogOdds();
-          if (!(any_free && !detail::no_change(v, miss, cmin, cmax)) &&
-              !(any_occ && !detail::no_change(v, hit, cmin, cmax))) {
-            t.skip = true;
-            break;
-          }
-          tree.expandNode(node);
-        } else {
-          tree.createNodeChild(node, pos);
-          child_just = true;
-        }
-      }
-      if (last[d] != node) w.ancestors[d].push_back(last[d] = node);
-      node = tree.getNodeChild(node, pos);
-      just = child_just;
-    }
-    t.node = node;
-    t.just_created = just;
-  }
-}
-
-// 3b. The blocks, in parallel: each a disjoint subtree, each thread with its
-// own Updater counting the nodes it adds and removes.
-void update_blocks(octomap::OcTree& tree, const OccupancyConfig& config, int threads, Workspace& w) {
-  const uint64_t* grid = w.grid.data();
-  const auto& touched = w.touched;
-  while (int(w.updaters.size()) < threads) w.updaters.push_back(std::make_unique<detail::Updater>(config));
-  size_t size_change = 0;
-#pragma omp parallel num_threads(threads) reduction(+ : size_change)
-  {
-    detail::Updater& up = *w.updaters[omp_get_thread_num()];
-#pragma omp for schedule(dynamic, 4)
-    for (size_t i = 0; i < touched.size(); ++i) {
-      const auto& t = touched[i];
-      if (t.skip) continue;
-      const uint64_t* fw = grid + size_t(t.index) * kBlockWords;
-      up.apply(t.node, kBlockDepth, t.just_created, 0, fw, fw + kWords);
-    }
-    size_change += up.take_size_change();
-  }
-  TreeAccess::size_of(tree) += size_change;
-  if (!touched.empty()) TreeAccess::size_changed_of(tree) = true;
-}
-
-// 3c. The ancestors, bottom up: pruned if their children are equal leaves,
-// else given their children's maximum (updateNodeRecurs on the way back).
-void prune_ancestors(octomap::OcTree& tree, const Workspace& w) {
-  for (int d = kBlockDepth - 1; d >= 0; --d)
-    for (OcTreeNode* node : w.ancestors[d])
-      if (tree.nodeHasChildren(node) && !tree.pruneNode(node)) node->updateOccupancyChildren();
-}
-
 // 4. The time of this scan for every cell updated as occupied.
 void record_occupied_times(Retention& retention, double time, int threads, Workspace& w) {
   const uint64_t* grid = w.grid.data();
@@ -359,47 +236,6 @@ void OccupancyMap::insert(const float* points_world, size_t n, const Eigen::Vect
   // 4. Retention.
   record_occupied_times(*retention_, time, threads, w);
   ins.update_ms = ms_since(t_update);
-}
-
-// The same result without the grid (a scan too large for it, or an origin
-// outside the tree): computeUpdate's key sets, then updateNode per key.
-void OccupancyMap::insert_general(const float* points_world, size_t n, const Eigen::Vector3d& origin_d, double time,
-                                  ScanInsertion* out) {
-  ScanInsertion local;
-  ScanInsertion& ins = start_insertion(out, local, n);
-  auto t0 = std::chrono::steady_clock::now();
-  const point3d origin(float(origin_d.x()), float(origin_d.y()), float(origin_d.z()));
-  octomap::KeySet free_cells, occupied_cells;
-  octomap::KeyRay ray;
-  OcTreeKey origin_key;
-  const bool rays = key_checked(*tree_, origin, origin_key);  // else computeRayKeys refuses every ray
-  for (size_t i = 0; i < n; ++i) {
-    point3d end;
-    const uint8_t kind = classify(*tree_, origin, config_.max_range, points_world + 3 * i, end, ins.point_key[i],
-                                  ins.point_valid[i]);
-    if (kind && rays && tree_->computeRayKeys(origin, end, ray)) free_cells.insert(ray.begin(), ray.end());
-    if (kind == 2) occupied_cells.insert(ins.point_key[i]);
-  }
-  ins.raycast_ms = ms_since(t0);
-  t0 = std::chrono::steady_clock::now();
-  for (const auto& k : free_cells) {
-    if (occupied_cells.count(k)) continue;
-    if (config_.retention_s > 0) {
-      const double* t_occ = retention_->find(k);
-      if (t_occ && time < *t_occ + config_.retention_s) {
-        ++ins.retained;
-        continue;
-      }
-    }
-    tree_->updateNode(k, false, false);
-    ++ins.free_updates;
-  }
-  for (const auto& k : occupied_cells) {
-    tree_->updateNode(k, true, false);
-    retention_->set(k, time);
-    ++ins.occupied_updates;
-  }
-  ins.update_ms = ms_since(t0);
 }
 
 }  // namespace roctomap::mapping

@@ -1,7 +1,7 @@
 #pragma once
 // Private to OccupancyMap: what the fast insertion (occupancy_insert.cpp)
 // reuses between scans: the scan's bit grid and block list, one KeyRay and
-// one Updater per thread.
+// one Updater per thread; and the steps that update the tree from them.
 #include <octomap/OcTree.h>
 
 #include <array>
@@ -110,5 +110,14 @@ struct Workspace {
   std::array<std::vector<octomap::OcTreeNode*>, kBlockDepth> ancestors;  // [depth] the blocks' ancestors
   std::vector<Retention::Block*> retention_blocks;  // [touched] the blocks with occupied cells
 };
+
+// 3. The fast insertion's tree update (occupancy_tree_update.cpp), after
+// w.touched lists the blocks with updates, by id:
+// 3a. The block nodes and their ancestors (in w.ancestors), serially.
+void make_block_nodes(octomap::OcTree& tree, Workspace& w);
+// 3b. The blocks, in parallel, one Updater per thread.
+void update_blocks(octomap::OcTree& tree, const OccupancyConfig& config, int threads, Workspace& w);
+// 3c. The ancestors, bottom up.
+void prune_ancestors(octomap::OcTree& tree, const Workspace& w);
 
 }  // namespace roctomap::mapping::detail
