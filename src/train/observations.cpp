@@ -1,7 +1,5 @@
 #include "train/observations.hpp"
-#include "core/hdf5_handle.hpp"
 
-#include <hdf5.h>
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
@@ -12,8 +10,8 @@
 #include <utility>
 
 #include "data/types.hpp"
-#include "core/atomic_file.hpp"
 #include "core/hash.hpp"
+#include "core/hdf5_io.hpp"
 #include "train/progress.hpp"
 
 namespace roctomap {
@@ -38,19 +36,11 @@ double key_uniform(uint64_t key, uint64_t seed, uint64_t salt) {
 
 bool is_object(int32_t label) { return label == kCar || label == kPedestrian || label == kCyclist; }
 
-// ------------------------------------------------------------- HDF5 plumbing
+// ------------------------------------------------------------- HDF5 cache
+// Plumbing: core/hdf5_io.hpp; its core::Hdf5Error leaves the public functions
+// as data::DataError (same message).
 
-using core::Handle;
-using core::QuietHdf5;
-
-struct H5File {
-  std::string path;  // named by every error
-  hid_t id;
-  [[noreturn]] void fail(const std::string& what) const { throw data::DataError(path, what); }
-  void check(herr_t r, const std::string& what) const {
-    if (r < 0) fail(what);
-  }
-};
+using core::Hdf5File;
 
 // Faster: 8 bytes per multiply (the features are most of the file).
 uint64_t checksum_words(const void* data, size_t bytes, uint64_t h) {
@@ -64,85 +54,6 @@ uint64_t checksum_words(const void* data, size_t bytes, uint64_t h) {
   return core::fnv1a(p + i, bytes - i, h);  // FNV-1a over the tail
 }
 
-void write_string_attr(const H5File& f, const char* name, const std::string& value) {
-  Handle type(H5Tcopy(H5T_C_S1), H5Tclose);
-  H5Tset_size(type.get(), std::max<size_t>(1, value.size()));
-  Handle space(H5Screate(H5S_SCALAR), H5Sclose);
-  Handle attr(H5Acreate2(f.id, name, type.get(), space.get(), H5P_DEFAULT, H5P_DEFAULT), H5Aclose);
-  if (!attr.ok()) f.fail(std::string("cannot create attribute ") + name);
-  std::string padded = value.empty() ? std::string(1, '\0') : value;
-  f.check(H5Awrite(attr.get(), type.get(), padded.data()), std::string("cannot write attribute ") + name);
-}
-
-void write_int_attr(const H5File& f, const char* name, int64_t value) {
-  Handle space(H5Screate(H5S_SCALAR), H5Sclose);
-  Handle attr(H5Acreate2(f.id, name, H5T_STD_I64LE, space.get(), H5P_DEFAULT, H5P_DEFAULT), H5Aclose);
-  if (!attr.ok()) f.fail(std::string("cannot create attribute ") + name);
-  f.check(H5Awrite(attr.get(), H5T_NATIVE_INT64, &value), std::string("cannot write attribute ") + name);
-}
-
-void write_u64_attr(const H5File& f, const char* name, uint64_t value) {
-  Handle space(H5Screate(H5S_SCALAR), H5Sclose);
-  Handle attr(H5Acreate2(f.id, name, H5T_STD_U64LE, space.get(), H5P_DEFAULT, H5P_DEFAULT), H5Aclose);
-  if (!attr.ok()) f.fail(std::string("cannot create attribute ") + name);
-  f.check(H5Awrite(attr.get(), H5T_NATIVE_UINT64, &value), std::string("cannot write attribute ") + name);
-}
-
-bool has_attr(const H5File& f, const char* name) { return H5Aexists(f.id, name) > 0; }
-
-std::string read_string_attr(const H5File& f, const char* name) {
-  if (!has_attr(f, name)) f.fail(std::string("no attribute '") + name + "' (not an observation cache)");
-  Handle attr(H5Aopen(f.id, name, H5P_DEFAULT), H5Aclose);
-  Handle type(H5Aget_type(attr.get()), H5Tclose);
-  if (!attr.ok() || !type.ok() || H5Tget_class(type.get()) != H5T_STRING || H5Tis_variable_str(type.get()) > 0)
-    f.fail(std::string("attribute '") + name + "' is not a fixed-length string");
-  std::string s(H5Tget_size(type.get()), '\0');
-  f.check(H5Aread(attr.get(), type.get(), s.data()), std::string("cannot read attribute ") + name);
-  const size_t end = s.find('\0');
-  if (end != std::string::npos) s.resize(end);
-  return s;
-}
-
-template <typename T>
-T read_num_attr(const H5File& f, const char* name, hid_t mem_type) {
-  if (!has_attr(f, name)) f.fail(std::string("no attribute '") + name + "'");
-  Handle attr(H5Aopen(f.id, name, H5P_DEFAULT), H5Aclose);
-  T v{};
-  if (!attr.ok() || H5Aread(attr.get(), mem_type, &v) < 0) f.fail(std::string("cannot read attribute ") + name);
-  return v;
-}
-
-void write_dataset(const H5File& f, const char* name, hid_t file_type, hid_t mem_type, const void* data,
-                   std::vector<hsize_t> dims) {
-  Handle space(H5Screate_simple(static_cast<int>(dims.size()), dims.data(), nullptr), H5Sclose);
-  Handle dset(H5Dcreate2(f.id, name, file_type, space.get(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Dclose);
-  if (!dset.ok()) f.fail(std::string("cannot create dataset ") + name);
-  bool empty = false;
-  for (hsize_t d : dims) empty |= d == 0;
-  if (!empty) f.check(H5Dwrite(dset.get(), mem_type, H5S_ALL, H5S_ALL, H5P_DEFAULT, data),
-                      std::string("cannot write dataset ") + name);
-}
-
-// Reads a dataset whose shape must be exactly `dims` into `out`.
-template <typename T>
-void read_dataset(const H5File& f, const char* name, hid_t mem_type, const std::vector<hsize_t>& dims,
-                  std::vector<T>& out) {
-  if (H5Lexists(f.id, name, H5P_DEFAULT) <= 0) f.fail(std::string("no dataset '") + name + "'");
-  Handle dset(H5Dopen2(f.id, name, H5P_DEFAULT), H5Dclose);
-  if (!dset.ok()) f.fail(std::string("cannot open dataset ") + name);
-  Handle space(H5Dget_space(dset.get()), H5Sclose);
-  const int nd = H5Sget_simple_extent_ndims(space.get());
-  std::vector<hsize_t> got(std::max(nd, 0));
-  if (nd != static_cast<int>(dims.size()) || H5Sget_simple_extent_dims(space.get(), got.data(), nullptr) < 0 ||
-      got != dims)
-    f.fail(std::string("dataset '") + name + "' has an unexpected shape");
-  size_t n = 1;
-  for (hsize_t d : dims) n *= d;
-  out.resize(n);
-  if (n > 0) f.check(H5Dread(dset.get(), mem_type, H5S_ALL, H5S_ALL, H5P_DEFAULT, out.data()),
-                     std::string("cannot read dataset ") + name + " (truncated?)");
-}
-
 uint64_t set_checksum(const ObservationSet& s) {
   uint64_t h = 0xcbf29ce484222325ull;
   h = checksum_words(s.offsets.data(), s.offsets.size() * sizeof(int64_t), h);
@@ -154,21 +65,27 @@ uint64_t set_checksum(const ObservationSet& s) {
   return h;
 }
 
-// Opens an observation cache read-only and checks format and version.
-hid_t open_cache(const std::string& path) {
-  if (!std::filesystem::exists(path)) throw data::DataError(path, "no such file");
-  const hid_t id = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
-  if (id < 0) throw data::DataError(path, "not a readable HDF5 file (truncated or foreign)");
-  return id;
+// A dataset whose shape must be exactly `dims` (checked before out grows).
+template <class T>
+void read_vector(const Hdf5File& f, const std::string& path, const core::Dims& dims, std::vector<T>& out) {
+  const core::Dataset d = core::open_dataset(f, path, core::elem_of<T>(), dims);
+  size_t n = 1;
+  for (const hsize_t k : dims) n *= k;
+  out.resize(n);
+  core::read_all(f, d, out.data());
 }
 
-void check_header(const H5File& f) {
-  const std::string format = read_string_attr(f, "format");
+// Opens an observation cache and checks format and version.
+Hdf5File open_cache(const std::string& path) {
+  Hdf5File f = core::open_file(path);
+  if (!core::has_attr(f, "/", "format")) f.fail("missing attribute 'format' (not an observation cache)");
+  const std::string format = core::read_attr_string(f, "/", "format");
   if (format != kFormat) f.fail("not an observation cache (format '" + format + "')");
-  const int64_t version = read_num_attr<int64_t>(f, "version", H5T_NATIVE_INT64);
+  const int64_t version = core::read_attr_int(f, "/", "version");
   if (version != kObservationsFormatVersion)
     f.fail("observation cache version " + std::to_string(version) + ", this build reads version " +
            std::to_string(kObservationsFormatVersion));
+  return f;
 }
 
 }  // namespace
@@ -350,79 +267,62 @@ void save_observations(const std::string& path, const ObservationSet& set, const
       static_cast<int64_t>(set.time.size()) != N || static_cast<int64_t>(set.frame.size()) != N ||
       static_cast<int64_t>(set.target.size()) != N)
     throw std::invalid_argument("save_observations: inconsistent set");
-  core::check_output_dir(path);
-  core::AtomicWrite w(path);
-  {
-    QuietHdf5 quiet;
-    Handle file(H5Fcreate(w.temp().c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT), H5Fclose);
-    const H5File f{path, file.get()};
-    if (!file.ok()) f.fail("cannot create file");
-    write_string_attr(f, "format", kFormat);
-    write_int_attr(f, "version", kObservationsFormatVersion);
-    write_int_attr(f, "feature_dim", set.feature_dim);
-    write_string_attr(f, "inputs", inputs);
-    write_u64_attr(f, "checksum", set_checksum(set));
-    const hsize_t s = static_cast<hsize_t>(S), n = static_cast<hsize_t>(N);
-    write_dataset(f, "offsets", H5T_STD_I64LE, H5T_NATIVE_INT64, set.offsets.data(), {s + 1});
-    write_dataset(f, "keys", H5T_STD_U16LE, H5T_NATIVE_UINT16, set.keys.data(), {s, 3});
-    write_dataset(f, "features", H5T_IEEE_F32LE, H5T_NATIVE_FLOAT, set.features.data(),
-                  {n, static_cast<hsize_t>(set.feature_dim)});
-    write_dataset(f, "time", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, set.time.data(), {n});
-    write_dataset(f, "frame", H5T_STD_I64LE, H5T_NATIVE_INT64, set.frame.data(), {n});
-    write_dataset(f, "target", H5T_STD_I32LE, H5T_NATIVE_INT32, set.target.data(), {n});
-    if (H5Fflush(file.get(), H5F_SCOPE_GLOBAL) < 0) f.fail("cannot flush");
-  }
-  w.commit();
+  core::rethrow_as<data::DataError>([&] {
+    core::write_file(path, [&](const Hdf5File& f) {
+      core::write_attr_fixed_string(f, "/", "format", kFormat);
+      core::write_attr_i64(f, "/", "version", kObservationsFormatVersion);
+      core::write_attr_i64(f, "/", "feature_dim", set.feature_dim);
+      core::write_attr_fixed_string(f, "/", "inputs", inputs);
+      core::write_attr_u64(f, "/", "checksum", set_checksum(set));
+      const auto s = static_cast<hsize_t>(S), n = static_cast<hsize_t>(N);
+      core::write_dataset(f, "/offsets", {s + 1}, set.offsets.data());
+      core::write_dataset(f, "/keys", {s, 3}, reinterpret_cast<const uint16_t*>(set.keys.data()));
+      core::write_dataset(f, "/features", {n, static_cast<hsize_t>(set.feature_dim)}, set.features.data());
+      core::write_dataset(f, "/time", {n}, set.time.data());
+      core::write_dataset(f, "/frame", {n}, set.frame.data());
+      core::write_dataset(f, "/target", {n}, set.target.data());
+    });
+  });
 }
 
 std::string read_observations_inputs(const std::string& path) {
-  QuietHdf5 quiet;
-  Handle file(open_cache(path), H5Fclose);
-  const H5File f{path, file.get()};
-  check_header(f);
-  return read_string_attr(f, "inputs");
+  core::QuietHdf5 quiet;
+  return core::rethrow_as<data::DataError>([&] { return core::read_attr_string(open_cache(path), "/", "inputs"); });
 }
 
 std::optional<ObservationSet> load_observations(const std::string& path, const std::string& expected_inputs) {
   if (!std::filesystem::exists(path)) return std::nullopt;
-  QuietHdf5 quiet;
-  Handle file(open_cache(path), H5Fclose);
-  const H5File f{path, file.get()};
-  check_header(f);
-  if (read_string_attr(f, "inputs") != expected_inputs) return std::nullopt;
-  ObservationSet set;
-  set.feature_dim = read_num_attr<int64_t>(f, "feature_dim", H5T_NATIVE_INT64);
-  if (set.feature_dim <= 0) f.fail("feature_dim " + std::to_string(set.feature_dim));
-  const uint64_t checksum = read_num_attr<uint64_t>(f, "checksum", H5T_NATIVE_UINT64);
+  core::QuietHdf5 quiet;
+  return core::rethrow_as<data::DataError>([&]() -> std::optional<ObservationSet> {
+    const Hdf5File f = open_cache(path);
+    if (core::read_attr_string(f, "/", "inputs") != expected_inputs) return std::nullopt;
+    ObservationSet set;
+    set.feature_dim = core::read_attr_int(f, "/", "feature_dim");
+    if (set.feature_dim <= 0) f.fail("feature_dim " + std::to_string(set.feature_dim));
+    const uint64_t checksum = core::read_attr_u64(f, "/", "checksum");
 
-  // The sequence count from /offsets' own shape; everything else must agree.
-  if (H5Lexists(f.id, "offsets", H5P_DEFAULT) <= 0) f.fail("no dataset 'offsets'");
-  hsize_t noff = 0;
-  {
-    Handle d(H5Dopen2(f.id, "offsets", H5P_DEFAULT), H5Dclose);
-    Handle sp(H5Dget_space(d.get()), H5Sclose);
-    if (!d.ok() || H5Sget_simple_extent_ndims(sp.get()) != 1 ||
-        H5Sget_simple_extent_dims(sp.get(), &noff, nullptr) < 0 || noff < 1)
-      f.fail("dataset 'offsets' has an unexpected shape");
-  }
-  read_dataset(f, "offsets", H5T_NATIVE_INT64, {noff}, set.offsets);
-  const hsize_t S = noff - 1;
-  if (set.offsets[0] != 0) f.fail("offsets do not start at 0");
-  for (hsize_t s = 0; s < S; ++s)
-    if (set.offsets[s + 1] < set.offsets[s]) f.fail("offsets decrease at sequence " + std::to_string(s));
-  const hsize_t N = static_cast<hsize_t>(set.offsets.back());
-  std::vector<uint16_t> keys;
-  read_dataset(f, "keys", H5T_NATIVE_UINT16, {S, 3}, keys);
-  set.keys.resize(S);
-  for (hsize_t s = 0; s < S; ++s) set.keys[s] = {keys[3 * s], keys[3 * s + 1], keys[3 * s + 2]};
-  read_dataset(f, "features", H5T_NATIVE_FLOAT, {N, static_cast<hsize_t>(set.feature_dim)}, set.features);
-  read_dataset(f, "time", H5T_NATIVE_DOUBLE, {N}, set.time);
-  read_dataset(f, "frame", H5T_NATIVE_INT64, {N}, set.frame);
-  read_dataset(f, "target", H5T_NATIVE_INT32, {N}, set.target);
-  if (set_checksum(set) != checksum) f.fail("checksum mismatch (corrupt file)");
-  for (int32_t t : set.target)
-    if (t != kIgnoreLabel && (t < 0 || t >= kNumClasses)) f.fail("target " + std::to_string(t) + " is not a class");
-  return set;
+    // The sequence count from /offsets' own shape; everything else must agree.
+    const hsize_t noff = core::dataset_length(f, "/offsets");
+    if (noff < 1) f.fail("dataset /offsets is empty");
+    read_vector(f, "/offsets", {noff}, set.offsets);
+    const hsize_t S = noff - 1;
+    if (set.offsets[0] != 0) f.fail("offsets do not start at 0");
+    for (hsize_t s = 0; s < S; ++s)
+      if (set.offsets[s + 1] < set.offsets[s]) f.fail("offsets decrease at sequence " + std::to_string(s));
+    const auto N = static_cast<hsize_t>(set.offsets.back()), D = static_cast<hsize_t>(set.feature_dim);
+    std::vector<uint16_t> keys;
+    read_vector(f, "/keys", {S, 3}, keys);
+    set.keys.resize(S);
+    for (hsize_t s = 0; s < S; ++s) set.keys[s] = {keys[3 * s], keys[3 * s + 1], keys[3 * s + 2]};
+    read_vector(f, "/features", {N, D}, set.features);
+    read_vector(f, "/time", {N}, set.time);
+    read_vector(f, "/frame", {N}, set.frame);
+    read_vector(f, "/target", {N}, set.target);
+    if (set_checksum(set) != checksum) f.fail("checksum mismatch (corrupt file)");
+    for (int32_t t : set.target)
+      if (t != kIgnoreLabel && (t < 0 || t >= kNumClasses)) f.fail("target " + std::to_string(t) + " is not a class");
+    return set;
+  });
 }
 
 }  // namespace roctomap
