@@ -1,10 +1,8 @@
 // roctomap groundtruth: the annotated map of one day.
 #include <spdlog/spdlog.h>
 
-#include "data/class_map.hpp"
-#include "data/point_cloud_io.hpp"
 #include "infer/commands.hpp"
-#include "mapping/ground_truth.hpp"
+#include "pipeline/ground_truth_job.hpp"
 
 namespace roctomap::cli {
 namespace {
@@ -15,24 +13,12 @@ struct GroundTruthOptions {
 };
 
 void run_groundtruth(const GroundTruthOptions& o) {
-  const data::ClassMap cm =
-      o.class_map.empty() ? data::default_semantickitti_class_map() : data::load_class_map(o.class_map);
-  const auto seq = data::SemanticKittiSequence::open(o.data, o.day, cm);
-  // An annotated map (given, or ROOT/sequences/SS/annotation.ply|pcd) takes
-  // precedence over per-scan labels.
-  const std::string annotation = !o.annotation.empty() ? o.annotation : mapping::find_annotation(seq.dir());
-  mapping::GroundTruthMap map;
-  if (!annotation.empty()) {
-    spdlog::info("day {}: from the annotated map {}, cells of {} m", o.day, annotation, o.config.resolution);
-    map = mapping::ground_truth_from_annotation(data::read_point_cloud(annotation), o.config);
-  } else {
-    spdlog::info("day {}: {} labelled scans, cells of {} m", o.day, seq.size(), o.config.resolution);
-    map = mapping::build_ground_truth(seq, o.config);
-  }
+  const pipeline::GroundTruthSource source{"", o.data, o.class_map, o.config};
+  const mapping::GroundTruthMap map = pipeline::build_day_ground_truth(source, o.day, o.config.resolution, o.annotation).map;
   mapping::save_ground_truth(o.out, map);
   const auto n = map.cells_per_label();
-  spdlog::info("{} cells: background {}, car {}, pedestrian {}, cyclist {}, do not care {}", map.cells().size(),
-               n[0], n[1], n[2], n[3], n[4]);
+  spdlog::info("{} cells of {} m: background {}, car {}, pedestrian {}, cyclist {}, do not care {}", map.cells().size(),
+               o.config.resolution, n[0], n[1], n[2], n[3], n[4]);
   spdlog::info("wrote {} and {}.json", o.out, o.out);
 }
 

@@ -20,9 +20,11 @@
 //   OUT/maps/METHOD/          days/SS/cells.ply, bev.png, map.h5, map.ot, timing.csv
 //   OUT/report.md, report.json, mntd.png, bev_daySS.png (methods beside the ground truth)
 #include <cstdint>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
 
+#include "pipeline/stage.hpp"
 #include "train/detector_training.hpp"
 #include "train/fusion_training.hpp"
 
@@ -59,11 +61,9 @@ struct ExperimentConfig {
 // for another name.
 ExperimentConfig experiment_preset(const std::string& name);
 
-struct StageTime {
-  std::string stage;
-  double seconds = 0;
-  bool reused = false;
-};
+// The settings as JSON (report.json and the stages' fingerprints).
+nlohmann::json experiment_settings_json(const ExperimentConfig& config);
+nlohmann::json detector_train_json(const DetectorTrainConfig& train);
 
 // Runs (or resumes) the experiment; returns the time of each stage.
 std::vector<StageTime> run_experiment(const ExperimentConfig& config);

@@ -1,42 +1,80 @@
 #include "pipeline/stage.hpp"
 
+#include <spdlog/spdlog.h>
+
+#include <chrono>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
-#include <sstream>
 
 #include "core/atomic_file.hpp"
 
 namespace roctomap::pipeline {
 namespace fs = std::filesystem;
+using nlohmann::json;
 
-nlohmann::json read_stage(const std::string& dir) {
+json read_stage(const std::string& dir) {
   const fs::path p = fs::path(dir) / "stage.json";
   std::ifstream in(p);
-  if (!in) return nlohmann::json::object();
+  if (!in) return json::object();
   try {
-    return nlohmann::json::parse(in);
-  } catch (const nlohmann::json::exception&) {
-    return nlohmann::json::object();  // a damaged stamp: the stage reruns
+    return json::parse(in);
+  } catch (const json::exception&) {
+    return json::object();  // a damaged stamp: the stage reruns
   }
 }
 
-bool stage_done(const std::string& dir, const nlohmann::json& inputs) {
-  const nlohmann::json s = read_stage(dir);
+bool stage_done(const std::string& dir, const json& inputs) {
+  const json s = read_stage(dir);
   return s.contains("inputs") && s["inputs"] == inputs;
 }
 
-void mark_stage_done(const std::string& dir, const nlohmann::json& inputs, double seconds,
-                     const nlohmann::json& outputs) {
-  fs::create_directories(dir);
-  const std::string path = (fs::path(dir) / "stage.json").string();
+void write_text_file(const std::string& path, const std::string& text) {
   core::AtomicWrite w(path);
   {
-    std::ofstream out(w.temp());
-    out << nlohmann::json{{"inputs", inputs}, {"seconds", seconds}, {"outputs", outputs}}.dump(2) << '\n';
+    std::ofstream out(w.temp(), std::ios::binary);
+    out << text;
     if (!out) throw std::runtime_error(path + ": cannot write");
   }
   w.commit();
+}
+
+void mark_stage_done(const std::string& dir, const json& inputs, double seconds, const json& outputs) {
+  fs::create_directories(dir);
+  write_text_file((fs::path(dir) / "stage.json").string(),
+                  json{{"inputs", inputs}, {"seconds", seconds}, {"outputs", outputs}}.dump(2) + "\n");
+}
+
+StageTime run_stage(const std::string& name, const std::string& dir, const json& inputs,
+                    const std::function<json(bool resume)>& fn) {
+  StageTime t{name, 0, false};
+  if (stage_done(dir, inputs)) {
+    t.reused = true;
+    t.seconds = read_stage(dir).value("seconds", 0.0);
+    spdlog::info("[{}] up to date, reused ({})", name, dir);
+    return t;
+  }
+  const std::string started = (fs::path(dir) / "stage.started.json").string();
+  bool resume = false;
+  {
+    std::ifstream in(started);
+    if (in) {
+      try {
+        resume = json::parse(in) == inputs;
+      } catch (const json::exception&) {
+      }
+    }
+  }
+  fs::create_directories(dir);
+  fs::remove(fs::path(dir) / "stage.json");
+  write_text_file(started, inputs.dump(2) + "\n");
+  spdlog::info("[{}] {}", name, resume ? "resuming" : "running");
+  const auto start = std::chrono::steady_clock::now();
+  const json outputs = fn(resume);
+  t.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  mark_stage_done(dir, inputs, t.seconds, outputs);
+  spdlog::info("[{}] done in {:.1f} s", name, t.seconds);
+  return t;
 }
 
 }  // namespace roctomap::pipeline

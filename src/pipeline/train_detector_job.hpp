@@ -1,0 +1,48 @@
+#pragma once
+// Training the single-scan detector, as `roctomap train detector` and the
+// experiment's two detector stages run it: pretraining on KITTI object
+// frames (kitti_dir) or simulated object clusters, or fine-tuning on the
+// detector's own clusters of labelled mapping days (data_root). The
+// validation set is val_days when given, else the first val_fraction of the
+// shuffled clusters.
+//
+//   OUT/detector.h5, checkpoint.h5, metrics.csv, loss.png, accuracy.png (train_detector)
+//   OUT/summary.json   the final model on the validation set
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "train/detector_training.hpp"
+#include "train/mapping_samples.hpp"
+#include "train/synthetic_objects.hpp"
+
+namespace roctomap::pipeline {
+
+struct TrainDetectorJob {
+  // Optimisation and output (train.out_dir); train.seed also seeds the data,
+  // the initialisation and the shuffle before the split.
+  DetectorTrainConfig train;
+  std::string init;              // weights loaded before training; "" for a fresh initialisation
+  float val_fraction = 0.2f;     // held out for validation (without val_days)
+  // Pretraining (data_root empty): KITTI objects when kitti_dir is given, else simulated.
+  std::string kitti_dir;
+  int kitti_frames = 0;          // 0: all
+  int per_class = 300;           // simulated clusters per class
+  SyntheticObjectConfig sim;     // its max_points bounds the clusters of every source
+  // Fine-tuning on mapping days.
+  std::string data_root;         // SemanticKITTI-layout root
+  std::string days = "all";      // day list of data_root
+  std::string val_days;          // validation days; "" for a held-out fraction
+  MappingSampleConfig mapping;   // scan stride, background ratio (its seed is train.seed)
+};
+
+struct TrainDetectorResult {
+  std::vector<DetectorEpoch> history;
+  size_t samples = 0;            // clusters of the training source, before the split
+  MappingSampleStats mapping;    // fine-tuning: the training days' clusters
+  ClusterEval val;               // the final model on the validation set
+};
+
+TrainDetectorResult run_train_detector(const TrainDetectorJob& job);
+
+}  // namespace roctomap::pipeline
