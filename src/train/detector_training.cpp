@@ -1,19 +1,13 @@
 #include "train/detector_training.hpp"
 
-#include <spdlog/spdlog.h>
-
 #include <cmath>
 #include <filesystem>
-#include <fstream>
-#include <nlohmann/json.hpp>
-#include <sstream>
 
 #include "nn/optim.hpp"
 #include "nn/weights_io.hpp"
 #include "core/classes.hpp"
-#include "train/metrics_csv.hpp"
-#include "core/plot.hpp"
 #include "train/progress.hpp"
+#include "train/training_log.hpp"
 
 namespace roctomap {
 namespace {
@@ -40,59 +34,12 @@ nn::WeightsMeta detector_meta(const nn::PointNet& model) {
   return meta;
 }
 
-nlohmann::json epoch_json(const DetectorEpoch& e) {
-  return {{"epoch", e.epoch}, {"lr", e.lr}, {"train_loss", e.train_loss},
-          {"train_accuracy", e.train_accuracy}, {"val_loss", e.val_loss},
-          {"val_accuracy", e.val_accuracy}, {"val_mean_accuracy", e.val_mean_accuracy},
-          {"seconds", e.seconds}};
-}
-
-DetectorEpoch epoch_from_json(const nlohmann::json& j) {
-  DetectorEpoch e;
-  e.epoch = j.at("epoch");
-  e.lr = j.at("lr");
-  e.train_loss = j.at("train_loss");
-  e.train_accuracy = j.at("train_accuracy");
-  e.val_loss = j.at("val_loss");
-  e.val_accuracy = j.at("val_accuracy");
-  e.val_mean_accuracy = j.at("val_mean_accuracy");
-  e.seconds = j.at("seconds");
-  return e;
-}
-
-void write_metrics(const std::string& path, const std::vector<DetectorEpoch>& history) {
-  MetricsCsv csv({"epoch", "lr", "train_loss", "train_accuracy", "val_loss", "val_accuracy",
-                  "val_mean_accuracy", "seconds"});
-  for (const auto& e : history)
-    csv.add({static_cast<double>(e.epoch), e.lr, e.train_loss, e.train_accuracy, e.val_loss,
-             e.val_accuracy, e.val_mean_accuracy, e.seconds});
-  csv.write(path);
-}
-
-// Learning curves as images beside the CSV: loss.png and accuracy.png.
-void write_curves(const std::string& dir, const std::vector<DetectorEpoch>& history) {
-  namespace fs = std::filesystem;
-  const std::vector<Rgb> palette = default_palette();
-  Series tl{"train", {}, {}, palette[0]}, vl{"validation", {}, {}, palette[1]};
-  Series ta{"train", {}, {}, palette[0]}, va{"validation", {}, {}, palette[1]};
-  for (const auto& e : history) {
-    for (Series* s : {&tl, &vl, &ta, &va}) s->x.push_back(e.epoch);
-    tl.y.push_back(e.train_loss);
-    vl.y.push_back(e.val_loss);
-    ta.y.push_back(e.train_accuracy);
-    va.y.push_back(e.val_accuracy);
-  }
-  PlotOptions loss_plot;
-  loss_plot.title = "Detector training: loss";
-  loss_plot.x_label = "epoch";
-  loss_plot.y_label = "cross-entropy";
-  save_line_plot((fs::path(dir) / "loss.png").string(), {tl, vl}, loss_plot);
-  PlotOptions acc_plot = loss_plot;
-  acc_plot.title = "Detector training: accuracy";
-  acc_plot.y_label = "accuracy";
-  acc_plot.y_min = 0.0;
-  acc_plot.y_max = 1.0;
-  save_line_plot((fs::path(dir) / "accuracy.png").string(), {ta, va}, acc_plot);
+// loss.png and accuracy.png beside metrics.csv.
+std::vector<CurvePlot> detector_curves() {
+  return {{"loss.png", "Detector training: loss", "cross-entropy", false,
+           {{"train", "train_loss", 0}, {"validation", "val_loss", 1}}},
+          {"accuracy.png", "Detector training: accuracy", "accuracy", true,
+           {{"train", "train_accuracy", 0}, {"validation", "val_accuracy", 1}}}};
 }
 
 }  // namespace
@@ -164,20 +111,13 @@ std::vector<DetectorEpoch> train_detector(nn::PointNet& model, const std::vector
   namespace fs = std::filesystem;
   if (train.empty()) throw std::invalid_argument("train_detector: no training clusters");
   fs::create_directories(cfg.out_dir);
-  const std::string ckpt = (fs::path(cfg.out_dir) / "checkpoint.h5").string();
   const std::string final_path = (fs::path(cfg.out_dir) / "detector.h5").string();
-  const std::string csv_path = (fs::path(cfg.out_dir) / "metrics.csv").string();
 
   nn::ParamStore& store = model.store();
   nn::Adam adam(store, nn::AdamOptions{.lr = cfg.lr});
-  std::vector<DetectorEpoch> history;
-  int start_epoch = 0;
-  if (cfg.resume && fs::exists(ckpt)) {
-    nn::CheckpointInfo info = nn::load_checkpoint(ckpt, store, adam, model.architecture());
-    start_epoch = static_cast<int>(info.epoch);
-    for (const auto& j : nlohmann::json::parse(info.extra.at("history"))) history.push_back(epoch_from_json(j));
-    spdlog::info("resuming detector training from {} after epoch {}", ckpt, start_epoch);
-  }
+  TrainingLog<DetectorEpoch> log(cfg.out_dir, detector_curves());
+  log.resume(cfg.resume, store, adam, model.architecture(), "detector");
+  const int start_epoch = log.start_epoch();
   nn::NllOptions loss_opt;
   loss_opt.ignore_index = kIgnoreLabel;
   if (cfg.class_weights) loss_opt.class_weights = inverse_frequency_weights(train);
@@ -238,22 +178,13 @@ std::vector<DetectorEpoch> train_detector(nn::PointNet& model, const std::vector
                     e.train_loss, e.train_accuracy, e.val_loss, e.val_accuracy);
       bar.finish(status);
     }
-    history.push_back(e);
-
     nn::CheckpointInfo info;
     info.meta = detector_meta(model);
     info.epoch = epoch + 1;
-    info.optimizer_steps = adam.steps();
-    info.lr = adam.lr();
-    nlohmann::json hist = nlohmann::json::array();
-    for (const auto& h : history) hist.push_back(epoch_json(h));
-    info.extra["history"] = hist.dump();
-    nn::save_checkpoint(ckpt, store, adam, info);
-    write_metrics(csv_path, history);
-    write_curves(cfg.out_dir, history);
+    log.end_epoch(e, info, store, adam);
   }
   nn::save_weights(final_path, store, detector_meta(model));
-  return history;
+  return log.history();
 }
 
 }  // namespace roctomap

@@ -12,9 +12,8 @@
 
 #include "nn/optim.hpp"
 #include "core/classes.hpp"
-#include "train/metrics_csv.hpp"
-#include "core/plot.hpp"
 #include "train/progress.hpp"
+#include "train/training_log.hpp"
 
 namespace roctomap {
 namespace {
@@ -69,75 +68,17 @@ struct StepTally {
   }
 };
 
-nlohmann::json epoch_json(const FusionEpoch& e) {
-  return {{"epoch", e.epoch},
-          {"lr", e.lr},
-          {"train_loss", e.train_loss},
-          {"train_accuracy", e.train_accuracy},
-          {"train_mean_accuracy", e.train_mean_accuracy},
-          {"val_loss", e.val_loss},
-          {"val_accuracy", e.val_accuracy},
-          {"val_mean_accuracy", e.val_mean_accuracy},
-          {"seconds", e.seconds},
-          {"steps_per_second", e.steps_per_second}};
-}
-
-FusionEpoch epoch_from_json(const nlohmann::json& j) {
-  FusionEpoch e;
-  e.epoch = j.at("epoch");
-  e.lr = j.at("lr");
-  e.train_loss = j.at("train_loss");
-  e.train_accuracy = j.at("train_accuracy");
-  e.train_mean_accuracy = j.at("train_mean_accuracy");
-  e.val_loss = j.at("val_loss");
-  e.val_accuracy = j.at("val_accuracy");
-  e.val_mean_accuracy = j.at("val_mean_accuracy");
-  e.seconds = j.at("seconds");
-  e.steps_per_second = j.at("steps_per_second");
-  return e;
-}
-
-void write_metrics(const std::string& path, const std::vector<FusionEpoch>& history) {
-  MetricsCsv csv({"epoch", "lr", "train_loss", "train_accuracy", "train_mean_accuracy", "val_loss", "val_accuracy",
-                  "val_mean_accuracy", "seconds", "steps_per_second"});
-  for (const auto& e : history)
-    csv.add({static_cast<double>(e.epoch), e.lr, e.train_loss, e.train_accuracy, e.train_mean_accuracy, e.val_loss,
-             e.val_accuracy, e.val_mean_accuracy, e.seconds, e.steps_per_second});
-  csv.write(path);
-}
-
-void write_curves(const std::string& dir, const std::vector<FusionEpoch>& history, bool with_val) {
-  namespace fs = std::filesystem;
-  const std::vector<Rgb> palette = default_palette();
-  Series tl{"train", {}, {}, palette[0]}, vl{"validation", {}, {}, palette[1]};
-  Series ta{"train", {}, {}, palette[0]}, va{"validation", {}, {}, palette[1]};
-  Series tm{"train (mean acc.)", {}, {}, palette[2]}, vm{"validation (mean acc.)", {}, {}, palette[3]};
-  for (const auto& e : history) {
-    for (Series* s : {&tl, &vl, &ta, &va, &tm, &vm}) s->x.push_back(e.epoch);
-    tl.y.push_back(e.train_loss);
-    vl.y.push_back(e.val_loss);
-    ta.y.push_back(e.train_accuracy);
-    va.y.push_back(e.val_accuracy);
-    tm.y.push_back(e.train_mean_accuracy);
-    vm.y.push_back(e.val_mean_accuracy);
-  }
-  PlotOptions loss_plot;
-  loss_plot.title = "Nap-LSTM training: loss";
-  loss_plot.x_label = "epoch";
-  loss_plot.y_label = "cross-entropy per step";
-  std::vector<Series> losses{tl}, accs{ta, tm};
+// loss.png and accuracy.png beside metrics.csv (the validation curves only with validation cells).
+std::vector<CurvePlot> fusion_curves(bool with_val) {
+  CurvePlot loss{"loss.png", "Nap-LSTM training: loss", "cross-entropy per step", false, {{"train", "train_loss", 0}}};
+  CurvePlot acc{"accuracy.png", "Nap-LSTM training: accuracy per step", "accuracy", true,
+                {{"train", "train_accuracy", 0}, {"train (mean acc.)", "train_mean_accuracy", 2}}};
   if (with_val) {
-    losses.push_back(vl);
-    accs.push_back(va);
-    accs.push_back(vm);
+    loss.series.push_back({"validation", "val_loss", 1});
+    acc.series.push_back({"validation", "val_accuracy", 1});
+    acc.series.push_back({"validation (mean acc.)", "val_mean_accuracy", 3});
   }
-  save_line_plot((fs::path(dir) / "loss.png").string(), losses, loss_plot);
-  PlotOptions acc_plot = loss_plot;
-  acc_plot.title = "Nap-LSTM training: accuracy per step";
-  acc_plot.y_label = "accuracy";
-  acc_plot.y_min = 0.0;
-  acc_plot.y_max = 1.0;
-  save_line_plot((fs::path(dir) / "accuracy.png").string(), accs, acc_plot);
+  return {loss, acc};
 }
 
 }  // namespace
@@ -229,9 +170,7 @@ FusionTrainResult train_fusion(nn::FusionLstm& model, const ObservationSet& trai
                                 ", the model takes " + std::to_string(model.config().input));
   if (cfg.batch <= 0 || cfg.segment <= 0) throw std::invalid_argument("train_fusion: batch and segment must be > 0");
   fs::create_directories(cfg.out_dir);
-  const std::string ckpt = (fs::path(cfg.out_dir) / "checkpoint.h5").string();
   const std::string best_path = (fs::path(cfg.out_dir) / "fusion.h5").string();
-  const std::string csv_path = (fs::path(cfg.out_dir) / "metrics.csv").string();
   const bool with_val = val.size() > 0;
 
   nn::ParamStore& store = model.store();
@@ -239,19 +178,15 @@ FusionTrainResult train_fusion(nn::FusionLstm& model, const ObservationSet& trai
   FusionTrainResult result;
   double best_metric = -1;
   int since_best = 0;
-  int start_epoch = 0;
-  if (cfg.resume && fs::exists(ckpt)) {
-    const nn::CheckpointInfo info = nn::load_checkpoint(ckpt, store, adam, model.architecture());
-    start_epoch = static_cast<int>(info.epoch);
-    for (const auto& j : nlohmann::json::parse(info.extra.at("history")))
-      result.history.push_back(epoch_from_json(j));
-    const nlohmann::json es = nlohmann::json::parse(info.extra.at("early_stopping"));
+  TrainingLog<FusionEpoch> log(cfg.out_dir, fusion_curves(with_val));
+  if (log.resume(cfg.resume, store, adam, model.architecture(), "fusion")) {
+    const nlohmann::json es = nlohmann::json::parse(log.info().extra.at("early_stopping"));
     result.best_epoch = es.at("best_epoch");
     best_metric = es.at("best_metric");
     since_best = es.at("since_best");
     result.stopped_early = es.at("stopped");
-    spdlog::info("resuming fusion training from {} after epoch {}", ckpt, start_epoch);
   }
+  const int start_epoch = log.start_epoch();
   nn::NllOptions loss_opt;
   loss_opt.ignore_index = kIgnoreLabel;
   if (cfg.class_weights) loss_opt.class_weights = target_class_weights(train);
@@ -331,8 +266,6 @@ FusionTrainResult train_fusion(nn::FusionLstm& model, const ObservationSet& trai
                     e.train_loss, e.train_accuracy, e.val_loss, e.val_accuracy, e.val_mean_accuracy);
       bar.finish(status);
     }
-    result.history.push_back(e);
-
     // Early stopping: fusion.h5 always holds the best epoch so far (the
     // latest one without validation).
     if (!with_val || e.val_mean_accuracy > best_metric) {
@@ -348,21 +281,17 @@ FusionTrainResult train_fusion(nn::FusionLstm& model, const ObservationSet& trai
     nn::CheckpointInfo info;
     info.meta = fusion_meta(model);
     info.epoch = epoch + 1;
-    nlohmann::json hist = nlohmann::json::array();
-    for (const auto& h : result.history) hist.push_back(epoch_json(h));
-    info.extra["history"] = hist.dump();
     info.extra["early_stopping"] = nlohmann::json{{"best_epoch", result.best_epoch},
                                                   {"best_metric", best_metric},
                                                   {"since_best", since_best},
                                                   {"stopped", result.stopped_early}}
                                        .dump();
-    nn::save_checkpoint(ckpt, store, adam, info);
-    write_metrics(csv_path, result.history);
-    write_curves(cfg.out_dir, result.history, with_val);
+    log.end_epoch(e, info, store, adam);
     if (result.stopped_early)
       spdlog::info("early stop after epoch {}: no better validation mean accuracy since epoch {}", e.epoch,
                    result.best_epoch);
   }
+  result.history = log.history();
   // The model leaves with the best epoch's weights.
   if (result.best_epoch > 0) nn::load_weights(best_path, store, model.architecture());
   return result;

@@ -55,6 +55,13 @@ struct FusionEpoch {
   double val_loss = 0, val_accuracy = 0, val_mean_accuracy = 0;
   double seconds = 0;
   double steps_per_second = 0;  // observation steps (not padding) trained per second
+  // The fields in order: metrics.csv's columns, the checkpoint's history (TrainingLog).
+  template <class Self, class F>
+  static void fields(Self& e, F&& f) {
+    f("epoch", e.epoch), f("lr", e.lr), f("train_loss", e.train_loss), f("train_accuracy", e.train_accuracy);
+    f("train_mean_accuracy", e.train_mean_accuracy), f("val_loss", e.val_loss), f("val_accuracy", e.val_accuracy);
+    f("val_mean_accuracy", e.val_mean_accuracy), f("seconds", e.seconds), f("steps_per_second", e.steps_per_second);
+  }
 };
 
 struct FusionTrainResult {
