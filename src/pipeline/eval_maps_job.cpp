@@ -12,6 +12,7 @@
 #include "data/types.hpp"
 #include "mapping/map_eval.hpp"
 #include "mapping/map_export.hpp"
+#include "pipeline/stage.hpp"
 
 namespace roctomap::pipeline {
 namespace fs = std::filesystem;
@@ -28,14 +29,7 @@ std::vector<std::string> subfolders(const fs::path& dir) {
 
 void write_text(const std::string& path, const std::string& text) {
   core::check_output_dir(path);
-  core::AtomicWrite out(path);
-  {
-    std::ofstream f(out.temp());
-    f << text;
-    f.close();
-    if (!f) throw std::runtime_error(path + ": write failed");
-  }
-  out.commit();
+  write_text_file(path, text);
 }
 
 nlohmann::json read_json(const std::string& path) {

@@ -3,15 +3,14 @@
 #include <spdlog/spdlog.h>
 
 #include <filesystem>
-#include <fstream>
 #include <nlohmann/json.hpp>
 
-#include "core/atomic_file.hpp"
 #include "core/classes.hpp"
 #include "data/day_list.hpp"
 #include "data/semantickitti.hpp"
 #include "nn/models/pointnet.hpp"
 #include "nn/weights_io.hpp"
+#include "pipeline/stage.hpp"
 #include "train/kitti_samples.hpp"
 
 namespace roctomap::pipeline {
@@ -68,14 +67,7 @@ void write_summary(const std::string& dir, const TrainDetectorResult& r) {
                                   {"confusion", r.val.confusion},
                                   {"classes", class_names()},
                                   {"epochs", r.history.size()}};
-  const std::string path = (std::filesystem::path(dir) / "summary.json").string();
-  core::AtomicWrite w(path);
-  {
-    std::ofstream out(w.temp());
-    out << summary.dump(2) << '\n';
-    if (!out) throw std::runtime_error(path + ": cannot write");
-  }
-  w.commit();
+  write_text_file((std::filesystem::path(dir) / "summary.json").string(), summary.dump(2) + "\n");
 }
 
 }  // namespace

@@ -3,16 +3,15 @@
 #include <spdlog/spdlog.h>
 
 #include <filesystem>
-#include <fstream>
 #include <nlohmann/json.hpp>
 #include <sstream>
 
-#include "core/atomic_file.hpp"
 #include "core/classes.hpp"
 #include "core/hash.hpp"
 #include "data/day_list.hpp"
 #include "data/semantickitti.hpp"
 #include "mapping/detector.hpp"
+#include "pipeline/stage.hpp"
 
 namespace roctomap::pipeline {
 namespace fs = std::filesystem;
@@ -34,14 +33,7 @@ void write_summary(const std::string& dir, const TrainFusionResult& r) {
                              {"loss", r.val->loss},
                              {"steps", r.val->steps},
                              {"confusion", r.val->confusion}};
-  const std::string path = (fs::path(dir) / "summary.json").string();
-  core::AtomicWrite w(path);
-  {
-    std::ofstream out(w.temp());
-    out << summary.dump(2) << '\n';
-    if (!out) throw std::runtime_error(path + ": cannot write");
-  }
-  w.commit();
+  write_text_file((fs::path(dir) / "summary.json").string(), summary.dump(2) + "\n");
 }
 
 }  // namespace
