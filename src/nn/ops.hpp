@@ -34,11 +34,6 @@ Var tanh(const Var& x);
 // Inverted dropout: zeroes with probability p and scales the rest by 1/(1-p);
 // the identity when !training or p == 0.
 Var dropout(const Var& x, float p, bool training, Rng& rng);
-// Per-row state mask (Nap-LSTM reset): y[r, :] = x[r, :] * mask[r]; mask [N] is
-// a constant (no gradient to it), 0 resets a row, 1 keeps it.
-Var row_mask(const Var& x, std::span<const float> mask);
-// Per-row selection (napping): y[r, :] = take_a[r] ? a[r, :] : b[r, :].
-Var row_where(std::span<const uint8_t> take_a, const Var& a, const Var& b);
 
 // --- ops_shape.cpp ---
 Var reshape(const Var& x, const Shape& shape);
@@ -70,21 +65,18 @@ Var cross_entropy(const Var& logits, std::span<const int32_t> targets, const Nll
 // Empty segments give 0 and pass no gradient. Ties go to the lowest row index,
 // which alone receives the gradient. Rows with a negative segment are skipped.
 Var segment_max(const Var& x, std::span<const int32_t> segment, int64_t num_segments);
-// Average pooling per cell (Eq. 7): y[s, :] = mean over the rows of segment s.
-Var segment_mean(const Var& x, std::span<const int32_t> segment, int64_t num_segments);
 
 // --- ops_lstm.cpp ---
-// One LSTM cell with fused gates in PyTorch's order (i, f, g, o):
-//   gates[B, 4H] = x W_ih^T + b_ih + h W_hh^T + b_hh   (computed by the caller)
-//   c' = sigmoid(f) * c + sigmoid(i) * tanh(g),  h' = sigmoid(o) * tanh(c')
+// An LSTM state: h, c [B, H].
 struct LstmState {
   Var h;  // [B, H]
   Var c;  // [B, H]
 };
-LstmState lstm_cell(const Var& gates, const Var& c_prev);
 
 // One LSTM layer over a whole sequence, as one op (the input projection of all
-// steps is one matrix product, forward and backward).
+// steps is one matrix product, forward and backward). Gates in PyTorch's order
+// (i, f, g, o): gates[B, 4H] = x_t W_ih^T + b_ih + h W_hh^T + b_hh,
+//   c' = sigmoid(f) * c + sigmoid(i) * tanh(g),  h' = sigmoid(o) * tanh(c').
 //   x [T, B, In]; s0.h, s0.c [B, H] (may be unrecorded constants); W_ih [4H, In];
 //   W_hh [4H, H]; b_ih, b_hh [4H].
 //   step [T*B] (empty: all 1): 1 = row b is observed at t and steps; 0 = it

@@ -157,49 +157,4 @@ Var dropout(const Var& x, float p, bool training, Rng& rng) {
   });
 }
 
-Var row_mask(const Var& x, std::span<const float> mask) {
-  const int64_t R = x.value.rows(), C = x.value.cols();
-  if (static_cast<int64_t>(mask.size()) != R)
-    shape_error("row_mask", std::to_string(mask.size()) + " mask entries for " + x.shape().str());
-  Tensor y = Tensor::empty(x.shape());
-  auto apply = [R, C](float* out, const float* in, const float* m) {
-    for (int64_t r = 0; r < R; ++r)
-      for (int64_t c = 0; c < C; ++c) out[r * C + c] = in[r * C + c] * m[r];
-  };
-  apply(y.data(), x.value.data(), mask.data());
-  if (!any_recorded({&x})) return Var(y);
-  const int xid = x.id;
-  std::vector<float> m(mask.begin(), mask.end());
-  return x.tape->record(y, [=](Tape& t, const Tensor& g) {
-    Tensor dx = Tensor::empty(g.shape());
-    apply(dx.data(), g.data(), m.data());
-    t.accumulate(xid, std::move(dx));
-  });
-}
-
-Var row_where(std::span<const uint8_t> take_a, const Var& a, const Var& b) {
-  if (a.shape() != b.shape()) shape_error("row_where", a.shape().str() + " vs " + b.shape().str());
-  const int64_t R = a.value.rows(), C = a.value.cols();
-  if (static_cast<int64_t>(take_a.size()) != R)
-    shape_error("row_where", std::to_string(take_a.size()) + " selectors for " + a.shape().str());
-  Tensor y = Tensor::empty(a.shape());
-  for (int64_t r = 0; r < R; ++r) {
-    const float* src = (take_a[r] ? a.value.data() : b.value.data()) + r * C;
-    std::copy(src, src + C, y.data() + r * C);
-  }
-  if (!any_recorded({&a, &b})) return Var(y);
-  const int aid = a.id, bid = b.id;
-  std::vector<uint8_t> sel(take_a.begin(), take_a.end());
-  return tape_of({&a, &b})->record(y, [=](Tape& t, const Tensor& g) {
-    for (int side = 0; side < 2; ++side) {
-      const int id = side == 0 ? aid : bid;
-      if (id < 0) continue;
-      float* d = t.grad(id).data();
-      for (int64_t r = 0; r < R; ++r)
-        if ((sel[r] != 0) == (side == 0))
-          for (int64_t c = 0; c < C; ++c) d[r * C + c] += g.data()[r * C + c];
-    }
-  });
-}
-
 }  // namespace roctomap::nn

@@ -1,5 +1,5 @@
-// LSTM ops (Sec. III-D): the fused cell, and a whole layer over a sequence
-// with per-row napping and reset (Nap-LSTM). Forward and backward side by side.
+// The LSTM op (Sec. III-D): a whole layer over a sequence with per-row napping
+// and reset (Nap-LSTM). Forward and backward side by side.
 #include <cstring>
 
 #include "nn/gemm.hpp"
@@ -7,46 +7,6 @@
 #include "nn/ops.hpp"
 
 namespace roctomap::nn {
-
-LstmState lstm_cell(const Var& gates, const Var& c_prev) {
-  const int64_t B = gates.value.rows(), H4 = gates.value.cols(), H = H4 / 4;
-  if (H4 % 4 != 0 || gates.value.ndim() != 2) shape_error("lstm_cell", "gates " + gates.shape().str());
-  check_shape("lstm_cell (c_prev)", c_prev.value, Shape{B, H});
-  Tensor act = gates.value.clone();
-  Tensor h = Tensor::empty(Shape{B, H}), c = Tensor::empty(Shape{B, H}), tc = Tensor::empty(Shape{B, H});
-  lstm_cell_forward(h.data(), c.data(), tc.data(), act.data(), c_prev.value.data(), B, H);
-  if (!any_recorded({&gates, &c_prev})) return {Var(h), Var(c)};
-
-  Tape* tape = tape_of({&gates, &c_prev});
-  const int gid = gates.id, cid = c_prev.id;
-  const Tensor cp = c_prev.value;
-  // Node for c = f * c_prev + i * g: from dc to the i, f, g gates and c_prev.
-  Var cv = tape->record(c, [=](Tape& t, const Tensor& dc) {
-    Tensor dg = Tensor::empty(Shape{B, H4});
-    Tensor dcp = Tensor::empty(Shape{B, H});
-    Tensor zeros_dh = Tensor::zeros(Shape{B, H});
-    // With dh = 0 the o-gate gradient is 0 and dc passes unchanged.
-    lstm_cell_backward(dg.data(), dcp.data(), zeros_dh.data(), dc.data(), act.data(), cp.data(),
-                       tc.data(), B, H);
-    if (gid >= 0) t.accumulate(gid, std::move(dg));
-    if (cid >= 0) t.accumulate(cid, std::move(dcp));
-  });
-  // Node for h = o * tanh(c): to the o gate and to c.
-  const int c_node = cv.id;
-  Var hv = tape->record(h, [=](Tape& t, const Tensor& dh) {
-    Tensor dc = Tensor::empty(Shape{B, H});
-    float* dgates = gid >= 0 ? t.grad(gid).data() : nullptr;
-    for (int64_t b = 0; b < B; ++b)
-      for (int64_t k = 0; k < H; ++k) {
-        const float o = act.data()[b * H4 + 3 * H + k], tck = tc.data()[b * H + k];
-        const float d = dh.data()[b * H + k];
-        dc.data()[b * H + k] = d * o * (1.0f - tck * tck);
-        if (dgates) dgates[b * H4 + 3 * H + k] += d * tck * o * (1.0f - o);
-      }
-    t.accumulate(c_node, std::move(dc));
-  });
-  return {hv, cv};
-}
 
 LstmSequence lstm_layer(const Var& x, const LstmState& s0, const Var& W_ih, const Var& W_hh,
                         const Var& b_ih, const Var& b_hh, std::span<const uint8_t> step,

@@ -1,5 +1,5 @@
-// Segment pools: objectness max-pooling (Sec. III-B) and average pooling per
-// cell (Eq. 7). Forward and backward side by side.
+// The segment pool of the detector: objectness max-pooling (Sec. III-B).
+// Forward and backward side by side.
 #include <limits>
 
 #include "nn/ops.hpp"
@@ -96,36 +96,6 @@ Var segment_max(const Var& x, std::span<const int32_t> segment, int64_t num_segm
       for (int64_t c = 0; c < C; ++c) dr[c] = as[c] == row ? gs[c] : 0.0f;
     }
     t.accumulate(xid, std::move(dx));
-  });
-}
-
-Var segment_mean(const Var& x, std::span<const int32_t> segment, int64_t num_segments) {
-  const int64_t N = x.value.rows(), C = x.value.cols(), S = num_segments;
-  check_segments("segment_mean", segment, N, S);
-  std::vector<float> inv_count(S, 0.0f);
-  for (int64_t r = 0; r < N; ++r)
-    if (segment[r] >= 0) inv_count[segment[r]] += 1.0f;
-  for (float& k : inv_count) k = k > 0 ? 1.0f / k : 0.0f;
-  Tensor y = Tensor::zeros(Shape{S, C});
-  const float* xp = x.value.data();
-  for (int64_t r = 0; r < N; ++r) {
-    const int32_t s = segment[r];
-    if (s < 0) continue;
-    const float k = inv_count[s];
-    float* ys = y.data() + s * C;
-    for (int64_t c = 0; c < C; ++c) ys[c] += k * xp[r * C + c];
-  }
-  if (!any_recorded({&x})) return Var(y);
-  const int xid = x.id;
-  std::vector<int32_t> seg(segment.begin(), segment.end());
-  return x.tape->record(y, [=](Tape& t, const Tensor& g) {
-    float* d = t.grad(xid).data();
-    for (int64_t r = 0; r < N; ++r) {
-      const int32_t s = seg[r];
-      if (s < 0) continue;
-      const float k = inv_count[s];
-      for (int64_t c = 0; c < C; ++c) d[r * C + c] += k * g.data()[s * C + c];
-    }
   });
 }
 

@@ -255,15 +255,6 @@ const std::vector<Row>& rows() {
       {"tanh", [] { return unary_case(Shape{3, 5}, roctomap::nn::tanh, 1.5f); }},
       // The same seed on every evaluation: the same mask.
       {"dropout", [] { return unary_case(Shape{4, 5}, [](const Var& x) { Rng r(77); return dropout(x, 0.3f, true, r); }); }},
-      {"row_mask", [] { return unary_case(Shape{4, 3}, [](const Var& x) { return row_mask(x, std::vector<float>{1, 0, 0.5f, 1}); }); }},
-      {"row_where",
-       [] {
-         Rng rng(4);
-         Case c;
-         c.inputs = {leaf("a", randn(Shape{4, 3}, rng)), leaf("b", randn(Shape{4, 3}, rng))};
-         c.forward = [](Tape*, const Vars& v) { return Vars{row_where(std::vector<uint8_t>{1, 0, 0, 1}, v[0], v[1])}; };
-         return c;
-       }},
       {"reshape", [] { return unary_case(Shape{2, 3, 4}, [](const Var& x) { return reshape(x, Shape{4, 6}); }); }},
       {"concat_axis0", [] { return concat_case(0, {Shape{1, 3, 2}, Shape{2, 3, 2}, Shape{3, 3, 2}}); }},
       {"concat_axis1", [] { return concat_case(1, {Shape{2, 1, 3}, Shape{2, 2, 3}, Shape{2, 3, 3}}); }},
@@ -296,23 +287,6 @@ const std::vector<Row>& rows() {
          return unary_case(distinct_columns(7, 3, rng), [](const Var& x) {
            return segment_max(x, std::vector<int32_t>{0, 2, -1, 0, 2, 0, 2}, 4);
          });
-       }},
-      {"segment_mean",
-       [] {
-         return unary_case(Shape{7, 3}, [](const Var& x) {
-           return segment_mean(x, std::vector<int32_t>{0, 2, 0, -1, 2, 2, 0}, 4);
-         });
-       }},
-      {"lstm_cell",
-       [] {
-         Rng rng(13);
-         Case c;
-         c.inputs = {leaf("gates", randn(Shape{3, 16}, rng)), leaf("c_prev", randn(Shape{3, 4}, rng))};
-         c.forward = [](Tape*, const Vars& v) {
-           const LstmState s = lstm_cell(v[0], v[1]);
-           return Vars{s.h, s.c};
-         };
-         return c;
        }},
       {"lstm_layer", [] { return lstm_layer_case({}, {}); }},
       // step [T*B]: row 2 naps at t = 0 (its h0 passes through), row 0 at t = 1

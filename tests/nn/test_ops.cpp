@@ -203,22 +203,6 @@ TEST(OpsForward, DropoutScalesKeptValuesAndIsSeeded) {
   EXPECT_TRUE(dropout(Var(x), 0.0f, true, r3).value.shares_storage(x));
 }
 
-TEST(OpsForward, RowMaskAndRowWhere) {
-  Tensor x = Tensor::from({1, 2, 3, 4, 5, 6, 7, 8}, Shape{4, 2});
-  Tensor z = Tensor::from({-1, -2, -3, -4, -5, -6, -7, -8}, Shape{4, 2});
-  const std::vector<float> mask{1.0f, 0.0f, 0.5f, 1.0f};
-  expect_all_near(row_mask(Var(x), mask).value, {1, 2, 0, 0, 2.5, 3, 7, 8}, 0.0, "row_mask");
-  const std::vector<uint8_t> take{1, 0, 0, 1};
-  expect_all_near(row_where(take, Var(x), Var(z)).value, {1, 2, -3, -4, -5, -6, 7, 8}, 0.0, "row_where");
-  // Gradients: row_mask scales rows, row_where routes each row to one side.
-  Tape tape;
-  Var a = tape.leaf(x), b = tape.leaf(z);
-  Tensor w = Tensor::from({1, 2, 3, 4, 5, 6, 7, 8}, Shape{4, 2});
-  tape.backward(add(weighted(row_where(take, a, b), w), weighted(row_mask(a, mask), w)));
-  expect_all_near(tape.grad(a.id), {2, 4, 0, 0, 2.5, 3, 14, 16}, 0.0, "row_where/row_mask da");
-  expect_all_near(tape.grad(b.id), {0, 0, 3, 4, 5, 6, 0, 0}, 0.0, "row_where db");
-}
-
 TEST(OpsForward, ShapeOpsMoveValues) {
   Tensor x = Tensor::empty(Shape{2, 3, 2});
   for (int64_t i = 0; i < x.numel(); ++i) x.at(i) = static_cast<float>(i);
@@ -314,23 +298,6 @@ TEST(OpsForward, SoftmaxRowsSumToOneAndAreStableForLargeInputs) {
   }
 }
 
-TEST(OpsForward, LstmCellMatchesFormula) {
-  Rng rng(8);
-  const int64_t B = 3, H = 5;
-  Tensor g = randn(Shape{B, 4 * H}, rng), c0 = randn(Shape{B, H}, rng);
-  const LstmState s = lstm_cell(Var(g), Var(c0));
-  std::vector<double> h(B * H), c(B * H);
-  for (int64_t b = 0; b < B; ++b)
-    for (int64_t k = 0; k < H; ++k) {
-      const float* r = g.data() + b * 4 * H;
-      const double i = sigm(r[k]), f = sigm(r[H + k]), gg = std::tanh(r[2 * H + k]), o = sigm(r[3 * H + k]);
-      c[b * H + k] = f * c0.at(b * H + k) + i * gg;
-      h[b * H + k] = o * std::tanh(c[b * H + k]);
-    }
-  expect_all_near(s.c.value, c, 1e-6, "lstm_cell c");
-  expect_all_near(s.h.value, h, 1e-6, "lstm_cell h");
-}
-
 // --- segment pools ---
 
 TEST(OpsSegment, MaxTiesGoToLowestRowAndEmptySegmentsAreZero) {
@@ -397,31 +364,10 @@ TEST(OpsSegment, MaxMatchesPlainLoopOnLargeInput) {
   expect_all_near(tape.grad(xv.id), d, 0.0, "segment_max dx");
 }
 
-TEST(OpsSegment, MeanAveragesAndSkipsEmptyAndNegative) {
-  Tensor x = Tensor::from({1, 2, 3, 4, 5, 6, 7, 8, 100, 100}, Shape{5, 2});
-  const std::vector<int32_t> seg{0, 2, 0, 0, -1};  // segment 1 empty
-  Tape tape;
-  Var xv = tape.leaf(x);
-  Var y = segment_mean(xv, seg, 3);
-  expect_all_near(y.value, {(1 + 5 + 7) / 3.0, (2 + 6 + 8) / 3.0, 0, 0, 3, 4}, 1e-6, "segment_mean");
-  const Tensor w = Tensor::from({3, 6, 100, 200, -1, 2}, Shape{3, 2});
-  tape.backward(weighted(y, w));
-  // Segment 0 has three rows, segment 2 one.
-  const float k = 1.0f / 3.0f;
-  const std::vector<float> want{k * 3, k * 6,  // row 0: segment 0
-                                -1,    2,      // row 1: segment 2
-                                k * 3, k * 6,  // rows 2, 3: segment 0
-                                k * 3, k * 6,  //
-                                0,     0};     // row 4: no segment
-  const Tensor& d = tape.grad(xv.id);
-  for (int64_t i = 0; i < d.numel(); ++i) EXPECT_FLOAT_EQ(d.at(i), want[i]) << "element " << i;
-}
-
 TEST(OpsSegment, SegmentIdOutOfRangeThrows) {
   Tensor x = Tensor::zeros(Shape{3, 2});
   const std::vector<int32_t> seg{0, 3, 1};
   expect_shape_error([&] { segment_max(Var(x), seg, 3); }, "segment_max");
-  expect_shape_error([&] { segment_mean(Var(x), seg, 3); }, "segment_mean");
   std::vector<float> y(6, -INFINITY);
   expect_shape_error([&] { segment_max_update(y.data(), nullptr, x.data(), seg.data(), 3, 2, 3, 0); },
                      "segment_max");
@@ -539,6 +485,20 @@ struct LstmFixture {
   const float* row(const Tensor& seq, int64_t t, int64_t b) const { return seq.data() + (t * B + b) * H; }
 };
 
+namespace {
+
+// The reference cell, composed of the elementwise ops: gates [B, 4H] in
+// PyTorch's order (i, f, g, o), c' = sigmoid(f) c + sigmoid(i) tanh(g),
+// h' = sigmoid(o) tanh(c').
+LstmState composed_lstm_cell(const Var& gates, const Var& c_prev) {
+  const int64_t H = c_prev.value.cols();
+  const std::vector<Var> g = split(gates, 1, {H, H, H, H});
+  const Var c = add(mul(sigmoid(g[1]), c_prev), mul(sigmoid(g[0]), roctomap::nn::tanh(g[2])));
+  return {mul(sigmoid(g[3]), roctomap::nn::tanh(c)), c};
+}
+
+}  // namespace
+
 TEST(OpsLstm, LayerEqualsCellsWithLinearGates) {
   const LstmFixture f;
   constexpr int64_t T = LstmFixture::T, B = LstmFixture::B, H = LstmFixture::H;
@@ -555,7 +515,7 @@ TEST(OpsLstm, LayerEqualsCellsWithLinearGates) {
   std::vector<Var> hs;
   for (int64_t t = 0; t < T; ++t) {
     Var xt = reshape(slice(b[0], 0, t, t + 1), Shape{B, LstmFixture::In});
-    s = lstm_cell(add(linear(xt, b[3], b[5]), linear(s.h, b[4], b[6])), s.c);
+    s = composed_lstm_cell(add(linear(xt, b[3], b[5]), linear(s.h, b[4], b[6])), s.c);
     hs.push_back(reshape(s.h, Shape{1, B, H}));
     expect_all_near(seq.output.value.rows_view(t, t + 1).reshape(Shape{B, H}).clone(), s.h.value, 1e-5,
                     "h at t = " + std::to_string(t));
@@ -632,11 +592,6 @@ TEST(OpsErrors, ShapeErrorsNameTheOp) {
   expect_shape_error([&] { add(a, b); }, "add");
   expect_shape_error([&] { sub(a, v4); }, "sub");
   expect_shape_error([&] { mul(a, b); }, "mul");
-  const std::vector<float> mask{1, 0, 1};
-  expect_shape_error([&] { row_mask(a, mask); }, "row_mask");
-  const std::vector<uint8_t> take{1, 0, 1};
-  expect_shape_error([&] { row_where(take, a, a); }, "row_where");
-  expect_shape_error([&] { row_where(std::span<const uint8_t>(take).first(2), a, b); }, "row_where");
   expect_shape_error([&] { reshape(a, Shape{4}); }, "reshape");
   expect_shape_error([&] { concat({a, b}, 0); }, "concat");
   expect_shape_error([&] { concat({}, 0); }, "concat");
@@ -648,16 +603,6 @@ TEST(OpsErrors, ShapeErrorsNameTheOp) {
   expect_shape_error([&] { mean(a, -3); }, "mean");
   expect_shape_error([&] { softmax(Var(Tensor::zeros(Shape{2, 0}))); }, "softmax");
   expect_shape_error([&] { log_softmax(Var(Tensor::zeros(Shape{2, 0}))); }, "log_softmax");
-  expect_shape_error(
-      [&] {
-        lstm_cell(Var(Tensor::zeros(Shape{2, 6})), Var(Tensor::zeros(Shape{2, 1})));
-      },
-      "lstm_cell");
-  expect_shape_error(
-      [&] {
-        lstm_cell(Var(Tensor::zeros(Shape{2, 8})), Var(Tensor::zeros(Shape{3, 2})));
-      },
-      "lstm_cell");
   const LstmFixture f;
   expect_shape_error([&] { f.run(f.x.rows_view(0, 1).reshape(Shape{3, 5}), f.h0, f.c0); }, "lstm_layer");
   expect_shape_error([&] { f.run(f.x, f.c0.rows_view(0, 2), f.c0); }, "lstm_layer");
