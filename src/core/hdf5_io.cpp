@@ -73,8 +73,9 @@ Handle open_attr(const Hdf5File& f, const std::string& obj, const std::string& n
 }
 
 // One number of class `want` (H5T_INTEGER or H5T_FLOAT), converted to mem_type.
-void read_attr_number(const Hdf5File& f, const std::string& obj, const std::string& name, H5T_class_t want,
-                      hid_t mem_type, void* out) {
+template <class T>
+T read_attr_number(const Hdf5File& f, const std::string& obj, const std::string& name, H5T_class_t want,
+                   hid_t mem_type) {
   const std::string label = attr_label(obj, name);
   Handle a = open_attr(f, obj, name);
   Handle type = f.checked(H5Aget_type(a.get()), H5Tclose, "cannot read the type of " + label);
@@ -83,7 +84,9 @@ void read_attr_number(const Hdf5File& f, const std::string& obj, const std::stri
   Handle space = f.checked(H5Aget_space(a.get()), H5Sclose, "cannot read the dataspace of " + label);
   const hssize_t n = H5Sget_simple_extent_npoints(space.get());
   if (n != 1) f.fail(label + ": expected one value, found " + std::to_string(n));
-  f.check(H5Aread(a.get(), mem_type, out), "cannot read " + label);
+  T v{};
+  f.check(H5Aread(a.get(), mem_type, &v), "cannot read " + label);
+  return v;
 }
 
 herr_t collect_attr_name(hid_t, const char* name, const H5A_info_t*, void* out) {
@@ -280,24 +283,16 @@ void write_attr_fixed_string(const Hdf5File& f, const std::string& obj, const st
 }
 
 int64_t read_attr_int(const Hdf5File& f, const std::string& obj, const std::string& name) {
-  int64_t v = 0;
-  read_attr_number(f, obj, name, H5T_INTEGER, H5T_NATIVE_INT64, &v);
-  return v;
+  return read_attr_number<int64_t>(f, obj, name, H5T_INTEGER, H5T_NATIVE_INT64);
 }
 uint64_t read_attr_u64(const Hdf5File& f, const std::string& obj, const std::string& name) {
-  uint64_t v = 0;
-  read_attr_number(f, obj, name, H5T_INTEGER, H5T_NATIVE_UINT64, &v);
-  return v;
+  return read_attr_number<uint64_t>(f, obj, name, H5T_INTEGER, H5T_NATIVE_UINT64);
 }
 float read_attr_f32(const Hdf5File& f, const std::string& obj, const std::string& name) {
-  float v = 0;
-  read_attr_number(f, obj, name, H5T_FLOAT, H5T_NATIVE_FLOAT, &v);
-  return v;
+  return read_attr_number<float>(f, obj, name, H5T_FLOAT, H5T_NATIVE_FLOAT);
 }
 double read_attr_f64(const Hdf5File& f, const std::string& obj, const std::string& name) {
-  double v = 0;
-  read_attr_number(f, obj, name, H5T_FLOAT, H5T_NATIVE_DOUBLE, &v);
-  return v;
+  return read_attr_number<double>(f, obj, name, H5T_FLOAT, H5T_NATIVE_DOUBLE);
 }
 
 std::vector<std::string> read_attr_strings(const Hdf5File& f, const std::string& obj, const std::string& name) {
