@@ -6,16 +6,17 @@
 // (Nap-LSTM at MNTD one day, the LSTM without napping, the Bayesian update,
 // and the MNTD sweep of Fig. 7) -> evaluate against the ground truth -> report.
 //
-// Every stage writes its outputs into its own folder under OUT with a
+// Each stage calls the job its command runs (pipeline/*_job.hpp) with the
+// experiment's settings. Every stage writes its outputs into its own folder under OUT with a
 // stage.json holding the fingerprint of its inputs (settings and the
 // fingerprints of the stages it reads); a stage whose stage.json matches is
 // skipped, so an interrupted run resumes where it stopped and a changed
 // setting reruns exactly the stages that depend on it.
 //
 //   OUT/data/                 the simulated dataset (unless --data)
-//   OUT/detector_pretrain/    detector.h5, metrics.csv, loss.png, accuracy.png
-//   OUT/detector/             the fine-tuned detector
-//   OUT/fusion/               fusion.h5, observations.h5 (cache), curves
+//   OUT/detector_pretrain/    detector.h5, metrics.csv, loss.png, accuracy.png, summary.json
+//   OUT/detector/             the fine-tuned detector (the same files)
+//   OUT/fusion/               fusion.h5, observations.h5 (cache), curves, summary.json
 //   OUT/groundtruth/SS.ply    the test days' ground-truth maps
 //   OUT/maps/METHOD/          days/SS/cells.ply, bev.png, map.h5, map.ot, timing.csv
 //   OUT/report.md, report.json, mntd.png, bev_daySS.png (methods beside the ground truth)
