@@ -1,6 +1,7 @@
 #include "sim/objects.hpp"
 
 #include <cmath>
+#include <iterator>
 
 #include "sim/labels.hpp"
 
@@ -12,6 +13,19 @@ Eigen::Vector2f local(Eigen::Vector2f xy, float yaw, float ahead, float left) {
   const float c = std::cos(yaw), s = std::sin(yaw);
   return {xy.x() + c * ahead - s * left, xy.y() + s * ahead + c * left};
 }
+
+// The size ranges of one kind of car, m: uniform in [lo, hi]; the cabin's
+// length is a fraction of the car's, its offset (backwards) one too.
+struct CarKind {
+  float below;  // the kind is drawn when the kind draw is below this
+  float length[2], width[2], clearance, body_height[2], cabin_height[2], cabin_length[2], cabin_offset;
+};
+constexpr CarKind kCarKinds[] = {
+    {0.3f, {3.8f, 4.3f}, {1.68f, 1.78f}, 0.17f, {0.65f, 0.75f}, {0.48f, 0.58f}, {0.5f, 0.6f}, -0.05f},    // compact
+    {0.7f, {4.4f, 4.95f}, {1.77f, 1.88f}, 0.18f, {0.68f, 0.78f}, {0.45f, 0.55f}, {0.45f, 0.6f}, -0.07f},  // saloon or estate
+    {0.9f, {4.3f, 4.9f}, {1.84f, 1.96f}, 0.25f, {0.8f, 0.92f}, {0.58f, 0.68f}, {0.55f, 0.65f}, -0.08f},   // SUV
+    {1.0f, {4.9f, 5.4f}, {1.94f, 2.04f}, 0.22f, {0.95f, 1.05f}, {0.85f, 1.0f}, {0.75f, 0.82f}, -0.08f},   // van: the rest
+};
 
 }  // namespace
 
@@ -50,41 +64,21 @@ Primitive ellipsoid(Eigen::Vector3f centre, Eigen::Vector3f semi_axes, float yaw
 }
 
 CarShape random_car(nn::Rng& rng) {
+  const float draw = rng.uniform();
+  const CarKind* k = &kCarKinds[std::size(kCarKinds) - 1];
+  for (size_t i = 0; i + 1 < std::size(kCarKinds); ++i)
+    if (draw < kCarKinds[i].below) {
+      k = &kCarKinds[i];
+      break;
+    }
   CarShape c;
-  const float kind = rng.uniform();
-  if (kind < 0.3f) {  // compact
-    c.length = rng.uniform(3.8f, 4.3f);
-    c.width = rng.uniform(1.68f, 1.78f);
-    c.clearance = 0.17f;
-    c.body_height = rng.uniform(0.65f, 0.75f);
-    c.cabin_height = rng.uniform(0.48f, 0.58f);
-    c.cabin_length = c.length * rng.uniform(0.5f, 0.6f);
-    c.cabin_offset = -0.05f * c.length;
-  } else if (kind < 0.7f) {  // saloon or estate
-    c.length = rng.uniform(4.4f, 4.95f);
-    c.width = rng.uniform(1.77f, 1.88f);
-    c.clearance = 0.18f;
-    c.body_height = rng.uniform(0.68f, 0.78f);
-    c.cabin_height = rng.uniform(0.45f, 0.55f);
-    c.cabin_length = c.length * rng.uniform(0.45f, 0.6f);
-    c.cabin_offset = -0.07f * c.length;
-  } else if (kind < 0.9f) {  // SUV
-    c.length = rng.uniform(4.3f, 4.9f);
-    c.width = rng.uniform(1.84f, 1.96f);
-    c.clearance = 0.25f;
-    c.body_height = rng.uniform(0.8f, 0.92f);
-    c.cabin_height = rng.uniform(0.58f, 0.68f);
-    c.cabin_length = c.length * rng.uniform(0.55f, 0.65f);
-    c.cabin_offset = -0.08f * c.length;
-  } else {  // van
-    c.length = rng.uniform(4.9f, 5.4f);
-    c.width = rng.uniform(1.94f, 2.04f);
-    c.clearance = 0.22f;
-    c.body_height = rng.uniform(0.95f, 1.05f);
-    c.cabin_height = rng.uniform(0.85f, 1.0f);
-    c.cabin_length = c.length * rng.uniform(0.75f, 0.82f);
-    c.cabin_offset = -0.08f * c.length;
-  }
+  c.length = rng.uniform(k->length[0], k->length[1]);
+  c.width = rng.uniform(k->width[0], k->width[1]);
+  c.clearance = k->clearance;
+  c.body_height = rng.uniform(k->body_height[0], k->body_height[1]);
+  c.cabin_height = rng.uniform(k->cabin_height[0], k->cabin_height[1]);
+  c.cabin_length = c.length * rng.uniform(k->cabin_length[0], k->cabin_length[1]);
+  c.cabin_offset = k->cabin_offset * c.length;
   return c;
 }
 

@@ -11,6 +11,8 @@
 #include <cstdint>
 #include <vector>
 
+#include "nn/rng.hpp"
+#include "sim/lot_layout.hpp"
 #include "sim/objects.hpp"
 #include "sim/path.hpp"
 #include "sim/scene.hpp"
@@ -102,20 +104,7 @@ class ParkingLot {
   Eigen::AlignedBox2f bounds() const { return {Eigen::Vector2f(-40.0f, -25.0f), Eigen::Vector2f(112.0f, 76.0f)}; }
 
  private:
-  struct Bay {
-    Eigen::Vector2f centre;
-    float aisle_side;  // +1: the bay opens to an aisle north of it, -1: south
-  };
-  struct BayCar {
-    uint16_t instance = 0;  // 0: free
-    CarShape shape;
-    Eigen::Vector2f xy{0.0f, 0.0f};
-    float yaw = 0.0f;
-  };
-  struct ContainerSite {
-    std::vector<Primitive> parts;
-    std::vector<int> blocked_bays;
-  };
+  void add_day_statics(Day& day, nn::Rng& rng) const;
 
   LotConfig cfg_;
   uint64_t seed_ = 0;
@@ -123,10 +112,10 @@ class ParkingLot {
   Ground ground_;
   std::vector<Primitive> structure_;  // never changes
   std::vector<Primitive> bins_;       // moved a little every day
-  std::vector<Bay> bays_;
-  std::vector<ContainerSite> sites_;
-  std::vector<std::vector<bool>> site_present_;  // [day][site]
-  std::vector<std::vector<BayCar>> history_;     // [day][bay]
+  std::vector<lot::Bay> bays_;
+  std::vector<lot::ContainerSite> sites_;
+  std::vector<std::vector<bool>> site_present_;   // [day][site]
+  std::vector<std::vector<lot::BayCar>> history_;  // [day][bay]
   uint32_t mover_base_ = 0;  // first instance id of day 1's movers
 };
 
