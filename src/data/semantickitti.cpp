@@ -2,12 +2,14 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
 #include <stdexcept>
 
+#include "data/binary_file.hpp"
 #include "data/kitti_calib.hpp"
 #include "data/velodyne_bin.hpp"
 #include "core/atomic_file.hpp"
@@ -60,11 +62,28 @@ void write_text_atomic(const std::string& path, WriteBody body) {
   {
     std::ofstream f(out.temp());
     if (!f) throw DataError(path, "cannot write");
-    f.precision(17);
     body(f);
     if (!f) throw DataError(path, "write failed");
   }
   out.commit();
+}
+
+// One number as `format` prints it.
+std::string number(double v, NumberFormat format) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, format.scientific ? "%.*e" : "%.*g", format.precision, v);
+  return buf;
+}
+
+// The 12 numbers of a 3x4 row-major matrix on one line.
+std::string matrix_line(const Eigen::Matrix4d& m, NumberFormat format) {
+  std::string s;
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 4; ++c) {
+      s += number(m(r, c), format);
+      s += r == 2 && c == 3 ? '\n' : ' ';
+    }
+  return s;
 }
 
 }  // namespace
@@ -97,21 +116,31 @@ std::vector<double> read_times(const std::string& path) {
   return times;
 }
 
-void write_poses(const std::string& path, const std::vector<Pose>& poses, const Pose& Tr) {
+void write_poses(const std::string& path, const std::vector<Pose>& poses, const Pose& Tr, NumberFormat format) {
+  // With the identity the poses are written as they are (no products that
+  // could turn a -0 into 0).
+  const bool identity = Tr.matrix() == Eigen::Matrix4d::Identity();
   const Pose Tr_inv = Tr.inverse();
   write_text_atomic(path, [&](std::ostream& f) {
-    for (const Pose& p : poses) {
-      const Eigen::Matrix4d P = (Tr * p * Tr_inv).matrix();
-      for (int r = 0; r < 3; ++r)
-        for (int c = 0; c < 4; ++c) f << P(r, c) << (r == 2 && c == 3 ? '\n' : ' ');
-    }
+    for (const Pose& p : poses) f << matrix_line(identity ? p.matrix() : (Tr * p * Tr_inv).matrix(), format);
   });
 }
 
-void write_times(const std::string& path, const std::vector<double>& times) {
+void write_times(const std::string& path, const std::vector<double>& times, NumberFormat format) {
   write_text_atomic(path, [&](std::ostream& f) {
-    for (double t : times) f << t << '\n';
+    for (double t : times) f << number(t, format) << '\n';
   });
+}
+
+void write_calib(const std::string& path, const Pose& Tr) {
+  write_text_atomic(path, [&](std::ostream& f) {
+    for (const char* p : {"P0", "P1", "P2", "P3"}) f << p << ": " << matrix_line(Eigen::Matrix4d::Identity(), {});
+    f << "Tr: " << matrix_line(Tr.matrix(), {});
+  });
+}
+
+void write_label_file(const std::string& path, std::span<const uint32_t> raw) {
+  write_binary_atomic(path, raw.data(), raw.size() * sizeof(uint32_t), "label file");
 }
 
 void write_label_file(const std::string& path, const std::vector<uint32_t>& semantic_ids,
@@ -126,14 +155,7 @@ void write_label_file(const std::string& path, const std::vector<uint32_t>& sema
       throw std::invalid_argument("write_label_file: id of point " + std::to_string(i) + " does not fit 16 bits");
     raw[i] = semantic_ids[i] | inst << 16;
   }
-  core::AtomicWrite out(path);
-  {
-    std::ofstream f(out.temp(), std::ios::binary);
-    if (!f) throw DataError(path, "cannot write label file");
-    f.write(reinterpret_cast<const char*>(raw.data()), static_cast<std::streamsize>(raw.size() * sizeof(uint32_t)));
-    if (!f) throw DataError(path, "write failed");
-  }
-  out.commit();
+  write_label_file(path, std::span<const uint32_t>(raw));
 }
 
 std::vector<uint32_t> read_label_file(const std::string& path, size_t expected_count) {

@@ -7,6 +7,8 @@
 //   ROOT/sequences/SS/poses.txt             one 3x4 row-major matrix P per scan
 //   ROOT/sequences/SS/times.txt             seconds, one per scan
 //   ROOT/sequences/SS/calib.txt             "Tr: 12 numbers" (lidar -> camera)
+//   ROOT/sequences/SS/day.yaml              optional: the day's absolute start time
+//                                           (day_meta.hpp; our long-term datasets)
 //
 // poses.txt holds camera poses in the frame of the first camera, as in KITTI
 // odometry; the lidar's world pose is Tr^-1 * P * Tr. Without calib.txt, Tr is
@@ -17,6 +19,7 @@
 // poses of day 2 unchanged. Aligning the days is the job of whoever writes
 // the poses.
 #include <cstdint>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -67,15 +70,30 @@ std::vector<std::string> list_sequences(const std::string& root);
 // out of range or mismatched lengths.
 void write_label_file(const std::string& path, const std::vector<uint32_t>& semantic_ids,
                       const std::vector<uint32_t>& instance_ids);
+// The same from the packed entries (semantic | instance << 16), as they are.
+void write_label_file(const std::string& path, std::span<const uint32_t> raw);
 
 // The raw uint32 entries of a .label file; DataError for a missing file, a
 // size that is not a multiple of 4, or a count other than expected_count.
 std::vector<uint32_t> read_label_file(const std::string& path, size_t expected_count);
 
+// How poses.txt and times.txt print their numbers: printf's %.{precision}g
+// (the default, 17 digits, gives every double back exactly) or, scientific,
+// %.{precision}e (the simulator's compact files).
+struct NumberFormat {
+  bool scientific = false;
+  int precision = 17;
+};
+
 // poses.txt from lidar world poses (written as Tr * pose * Tr^-1, the inverse
-// of the reader) and times.txt; atomic, full double precision.
-void write_poses(const std::string& path, const std::vector<Pose>& poses, const Pose& Tr = Pose::Identity());
-void write_times(const std::string& path, const std::vector<double>& times);
+// of the reader; the pose itself when Tr is the identity) and times.txt;
+// atomic. One line per pose (12 numbers) or time.
+void write_poses(const std::string& path, const std::vector<Pose>& poses, const Pose& Tr = Pose::Identity(),
+                 NumberFormat format = {});
+void write_times(const std::string& path, const std::vector<double>& times, NumberFormat format = {});
+// calib.txt: the camera projections P0..P3 as identity placeholders (a lidar
+// dataset has no cameras) and Tr (lidar -> camera). Atomic.
+void write_calib(const std::string& path, const Pose& Tr = Pose::Identity());
 
 // Readers of poses.txt (lidar world poses Tr^-1 * P * Tr) and times.txt.
 std::vector<Pose> read_poses(const std::string& path, const Pose& Tr = Pose::Identity());

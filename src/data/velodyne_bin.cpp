@@ -5,7 +5,7 @@
 #include <fstream>
 #include <vector>
 
-#include "core/atomic_file.hpp"
+#include "data/binary_file.hpp"
 
 namespace roctomap::data {
 
@@ -36,21 +36,18 @@ Scan read_velodyne_bin(const std::string& path) {
   return s;
 }
 
-void write_velodyne_bin(const std::string& path, const Scan& scan) {
-  const size_t n = scan.size();
+void write_velodyne_bin(const std::string& path, std::span<const float> xyz, std::span<const float> intensity) {
+  const size_t n = xyz.size() / 3;
   std::vector<float> raw(4 * n);
   for (size_t i = 0; i < n; ++i) {
-    std::memcpy(&raw[4 * i], &scan.xyz[3 * i], 3 * sizeof(float));
-    raw[4 * i + 3] = scan.intensity.size() == n ? scan.intensity[i] : 0.0f;
+    std::memcpy(&raw[4 * i], &xyz[3 * i], 3 * sizeof(float));
+    raw[4 * i + 3] = intensity.size() == n ? intensity[i] : 0.0f;
   }
-  core::AtomicWrite out(path);
-  {
-    std::ofstream f(out.temp(), std::ios::binary);
-    if (!f) throw DataError(path, "cannot write scan file");
-    f.write(reinterpret_cast<const char*>(raw.data()), static_cast<std::streamsize>(raw.size() * sizeof(float)));
-    if (!f) throw DataError(path, "write failed");
-  }
-  out.commit();
+  write_binary_atomic(path, raw.data(), raw.size() * sizeof(float), "scan file");
+}
+
+void write_velodyne_bin(const std::string& path, const Scan& scan) {
+  write_velodyne_bin(path, scan.xyz, scan.intensity);
 }
 
 }  // namespace roctomap::data

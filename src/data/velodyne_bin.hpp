@@ -1,6 +1,7 @@
 #pragma once
 // KITTI's Velodyne scan files: float32 records (x, y, z, reflectance), little
 // endian, no header. Used by KITTI object, KITTI raw and SemanticKITTI.
+#include <span>
 #include <string>
 
 #include "data/types.hpp"
@@ -14,5 +15,7 @@ Scan read_velodyne_bin(const std::string& path);
 
 // Writes a scan (reflectance 0 where the scan has none), atomically.
 void write_velodyne_bin(const std::string& path, const Scan& scan);
+// The same from the points xyz [n, 3] and their reflectances [n] (empty: 0).
+void write_velodyne_bin(const std::string& path, std::span<const float> xyz, std::span<const float> intensity = {});
 
 }  // namespace roctomap::data

@@ -1,10 +1,11 @@
 #include "mapping/mapping_run.hpp"
 
-#include <yaml-cpp/yaml.h>
-
 #include <charconv>
 #include <cmath>
 #include <filesystem>
+#include <optional>
+
+#include "data/day_meta.hpp"
 
 namespace roctomap::mapping {
 namespace {
@@ -22,24 +23,7 @@ long sequence_number(const std::string& seq) {
 
 double day_time_offset(const std::string& root, const std::string& seq, double previous) {
   const std::filesystem::path yaml = std::filesystem::path(root) / "sequences" / seq / "day.yaml";
-  if (std::filesystem::exists(yaml)) {
-    YAML::Node node;
-    try {
-      node = YAML::LoadFile(yaml.string());
-    } catch (const YAML::Exception& e) {
-      throw data::DataError(yaml.string(), std::string("not valid YAML: ") + e.what());
-    }
-    if (node["start_time"]) {
-      double t = 0;
-      try {
-        t = node["start_time"].as<double>();
-      } catch (const YAML::Exception&) {
-        throw data::DataError(yaml.string(), "start_time is not a number");
-      }
-      if (!std::isfinite(t)) throw data::DataError(yaml.string(), "start_time is not finite");
-      return t;
-    }
-  }
+  if (const std::optional<double> start = data::read_day_start_time(yaml.string())) return *start;
   const long n = sequence_number(seq);
   if (n >= 0) return static_cast<double>(n - 1) * kDay;
   return std::isnan(previous) ? 0.0 : previous + kDay;

@@ -1,7 +1,6 @@
 #include "sim/simulate.hpp"
 
 #include <algorithm>
-#include <bit>
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
@@ -10,6 +9,9 @@
 #include <stdexcept>
 
 #include "core/atomic_file.hpp"
+#include "data/day_meta.hpp"
+#include "data/semantickitti.hpp"
+#include "data/velodyne_bin.hpp"
 #include "sim/bev.hpp"
 #include "sim/hash_rng.hpp"
 #include "sim/labels.hpp"
@@ -18,7 +20,9 @@ namespace roctomap::sim {
 namespace fs = std::filesystem;
 namespace {
 
-static_assert(std::endian::native == std::endian::little, "the scan and label files are little endian");
+// poses.txt and times.txt: 10 and 7 significant digits (sub-micrometre, and
+// microseconds within a day).
+constexpr data::NumberFormat kPoseFormat{true, 9}, kTimeFormat{true, 6};
 
 using Clock = std::chrono::steady_clock;
 double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
@@ -60,29 +64,10 @@ void prepare_output(const std::string& out_dir, bool force) {
   fs::create_directories(seq);
 }
 
-void write_binary(const fs::path& path, const void* data, size_t bytes) {
-  std::ofstream f(path, std::ios::binary);
-  f.write(static_cast<const char*>(data), static_cast<std::streamsize>(bytes));
-  if (!f) throw std::runtime_error("cannot write '" + path.string() + "'");
-}
-
 void write_text(const fs::path& path, const std::string& text) {
   std::ofstream f(path);
   f << text;
   if (!f) throw std::runtime_error("cannot write '" + path.string() + "'");
-}
-
-std::string pose_line(const Eigen::Isometry3d& p) {
-  const Eigen::Matrix<double, 3, 4> m = p.matrix().topRows<3>();
-  std::string s;
-  char buf[32];
-  for (int r = 0; r < 3; ++r)
-    for (int c = 0; c < 4; ++c) {
-      std::snprintf(buf, sizeof buf, "%.9e", m(r, c));
-      s += buf;
-      s += r == 2 && c == 3 ? '\n' : ' ';
-    }
-  return s;
 }
 
 // The sensor turns (0-based, at rate_hz) whose scans are written.
@@ -173,9 +158,9 @@ SimSummary simulate_dataset(const SimConfig& cfg, const std::string& out_dir, co
     std::vector<uint32_t> bev_labels;
     std::vector<Eigen::Vector2d> bev_path;
 
-    std::string poses, times;
+    std::vector<data::Pose> poses;
+    std::vector<double> times;
     std::vector<Primitive> movers;
-    std::vector<float> record;
     uint64_t day_points = 0;
     for (size_t i = 0; i < turns.size(); ++i) {
       // Pose and movers at the turn's time, then one turn of the lidar.
@@ -187,16 +172,13 @@ SimSummary simulate_dataset(const SimConfig& cfg, const std::string& out_dir, co
 
       // Files: x y z reflectance (always 0) and the labels.
       const size_t n = scan.size();
-      record.assign(4 * n, 0.0f);
-      for (size_t p = 0; p < n; ++p) std::copy_n(&scan.xyz[3 * p], 3, &record[4 * p]);
       char frame[32];
       std::snprintf(frame, sizeof frame, "%06zu", i);
-      write_binary(seq / "velodyne" / (std::string(frame) + ".bin"), record.data(), record.size() * sizeof(float));
-      write_binary(seq / "labels" / (std::string(frame) + ".label"), scan.label.data(), n * sizeof(uint32_t));
-      poses += pose_line(pose);
-      char tbuf[32];
-      std::snprintf(tbuf, sizeof tbuf, "%.6e\n", t);
-      times += tbuf;
+      data::write_velodyne_bin((seq / "velodyne" / (std::string(frame) + ".bin")).string(), scan.xyz);
+      data::write_label_file((seq / "labels" / (std::string(frame) + ".label")).string(),
+                             std::span<const uint32_t>(scan.label));
+      poses.push_back(pose);
+      times.push_back(t);
 
       // Statistics.
       day_points += n;
@@ -222,15 +204,11 @@ SimSummary simulate_dataset(const SimConfig& cfg, const std::string& out_dir, co
         bev_labels.insert(bev_labels.end(), scan.label.begin(), scan.label.end());
       }
     }
-    write_text(seq / "poses.txt", poses);
-    write_text(seq / "times.txt", times);
-    write_text(seq / "calib.txt",
-               "P0: 1 0 0 0 0 1 0 0 0 0 1 0\nP1: 1 0 0 0 0 1 0 0 0 0 1 0\nP2: 1 0 0 0 0 1 0 0 0 0 1 0\n"
-               "P3: 1 0 0 0 0 1 0 0 0 0 1 0\nTr: 1 0 0 0 0 1 0 0 0 0 1 0\n");
-    char yaml[160];
-    std::snprintf(yaml, sizeof yaml, "day: %d\nstart_time: %.1f  # s, day k starts at (k - 1) * 86400 + 9 * 3600\nscans: %zu\n",
-                  k, day_start_time(k), turns.size());
-    write_text(seq / "day.yaml", yaml);
+    data::write_poses((seq / "poses.txt").string(), poses, data::Pose::Identity(), kPoseFormat);
+    data::write_times((seq / "times.txt").string(), times, kTimeFormat);
+    data::write_calib((seq / "calib.txt").string());
+    data::write_day_yaml((seq / "day.yaml").string(),
+                         {k, day_start_time(k), turns.size(), "s, day k starts at (k - 1) * 86400 + 9 * 3600"});
 
     if (draw) {
       for (double s = 0.0; s <= day.robot_path.length(); s += 0.5) bev_path.push_back(day.robot_path.at(s));
