@@ -5,13 +5,12 @@
 #include <algorithm>
 #include <bit>
 #include <cmath>
-#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
-#include <sstream>
 #include <unordered_set>
 
+#include "data/point_cloud_parse.hpp"
 #include "data/types.hpp"
 #include "mapping/side_file.hpp"
 #include "core/atomic_file.hpp"
@@ -47,58 +46,6 @@ std::string ply_header(size_t n) {
   h += "property float occupancy\nproperty double last_time\nproperty int last_frame\nproperty uint observations\n";
   h += "end_header\n";
   return h;
-}
-
-// A scalar property of the file being read.
-struct Property {
-  std::string name;
-  char kind;  // 'i' signed, 'u' unsigned, 'f' float
-  int size;   // bytes
-  size_t offset;
-};
-
-bool scalar_type(const std::string& t, char* kind, int* size) {
-  static const std::pair<const char*, std::pair<char, int>> kTypes[] = {
-      {"char", {'i', 1}},   {"int8", {'i', 1}},    {"uchar", {'u', 1}},   {"uint8", {'u', 1}},
-      {"short", {'i', 2}},  {"int16", {'i', 2}},   {"ushort", {'u', 2}},  {"uint16", {'u', 2}},
-      {"int", {'i', 4}},    {"int32", {'i', 4}},   {"uint", {'u', 4}},    {"uint32", {'u', 4}},
-      {"float", {'f', 4}},  {"float32", {'f', 4}}, {"double", {'f', 8}},  {"float64", {'f', 8}}};
-  for (const auto& [name, ks] : kTypes)
-    if (t == name) {
-      *kind = ks.first;
-      *size = ks.second;
-      return true;
-    }
-  return false;
-}
-
-double read_scalar(const char* p, const Property& prop) {
-  switch (prop.kind) {
-    case 'f': {
-      if (prop.size == 4) {
-        float v;
-        std::memcpy(&v, p, 4);
-        return v;
-      }
-      double v;
-      std::memcpy(&v, p, 8);
-      return v;
-    }
-    case 'i': {
-      int64_t v = 0;
-      switch (prop.size) {
-        case 1: { int8_t t; std::memcpy(&t, p, 1); v = t; break; }
-        case 2: { int16_t t; std::memcpy(&t, p, 2); v = t; break; }
-        default: { int32_t t; std::memcpy(&t, p, 4); v = t; break; }
-      }
-      return static_cast<double>(v);
-    }
-    default: {
-      uint64_t v = 0;
-      std::memcpy(&v, p, prop.size);  // little-endian: the low bytes
-      return static_cast<double>(v);
-    }
-  }
 }
 
 void write_side_file(const std::string& side_path, double resolution, size_t n) {
@@ -273,85 +220,34 @@ void write_cells_ply(const std::string& path, const std::vector<CellView>& cells
 std::vector<CellView> read_cells_ply(const std::string& path, double* resolution) {
   if (!std::filesystem::exists(path)) throw data::DataError(path, "missing");
   const double res = read_resolution_side_file(path + ".json", "a cells file");
-  std::ifstream f(path, std::ios::binary);
-  if (!f) throw data::DataError(path, "cannot open");
-  // Header
-  std::string line;
-  auto next_line = [&](const char* what) {
-    if (!std::getline(f, line)) throw data::DataError(path, std::string("truncated header: no ") + what);
-    if (!line.empty() && line.back() == '\r') line.pop_back();
+  // data's PLY reader checks the header and every count against the bytes
+  // present; a cells file is more: binary little-endian, one vertex element
+  // of scalar properties and nothing after it.
+  const data::PlyVertexTable t = data::parse_ply_vertex_table(path);
+  if (t.format != "binary_little_endian")
+    throw data::DataError(path, "unsupported PLY format '" + t.format + "' (binary_little_endian 1.0 expected)");
+  for (const std::string& e : t.elements)
+    if (e != "vertex") throw data::DataError(path, "unexpected element '" + e + "' (one 'element vertex N' expected)");
+  if (t.has_list) throw data::DataError(path, "list properties are not cells");
+  if (t.trailing_bytes > 0) throw data::DataError(path, "trailing bytes after the last cell");
+  auto find = [&](const std::string& name, bool required) {
+    const int k = t.find(name);
+    if (k < 0 && required) throw data::DataError(path, "no property '" + name + "': not a cells file");
+    return k;
   };
-  next_line("'ply' line");
-  if (line != "ply") throw data::DataError(path, "not a PLY file");
-  next_line("format line");
-  if (line != "format binary_little_endian 1.0")
-    throw data::DataError(path, "unsupported PLY format '" + line + "' (binary_little_endian 1.0 expected)");
-  int64_t n = -1;
-  std::vector<Property> props;
-  size_t stride = 0;
-  for (;;) {
-    next_line("end_header");
-    if (line == "end_header") break;
-    std::istringstream ls(line);
-    std::string word;
-    ls >> word;
-    if (word == "comment" || word == "obj_info") continue;
-    if (word == "element") {
-      std::string name;
-      ls >> name >> n;
-      if (name != "vertex" || !ls || n < 0 || !props.empty())
-        throw data::DataError(path, "unexpected element '" + line + "' (one 'element vertex N' expected)");
-    } else if (word == "property") {
-      std::string type, name;
-      ls >> type >> name;
-      if (n < 0) throw data::DataError(path, "property before its element");
-      if (type == "list") throw data::DataError(path, "list properties are not cells ('" + line + "')");
-      Property p{name, 0, 0, stride};
-      if (!scalar_type(type, &p.kind, &p.size)) throw data::DataError(path, "unknown property type '" + type + "'");
-      stride += p.size;
-      props.push_back(p);
-    } else {
-      throw data::DataError(path, "unexpected header line '" + line + "'");
-    }
-  }
-  if (n < 0) throw data::DataError(path, "no 'element vertex'");
-  auto find = [&](const std::string& name, bool required) -> const Property* {
-    for (const Property& p : props)
-      if (p.name == name) return &p;
-    if (required) throw data::DataError(path, "no property '" + name + "': not a cells file");
-    return nullptr;
-  };
-  const Property *px = find("x", true), *py = find("y", true), *pz = find("z", true), *pl = find("label", true);
-  const Property* pp[kNumClasses];
+  const int px = find("x", true), py = find("y", true), pz = find("z", true), pl = find("label", true);
+  int pp[kNumClasses];
   for (int k = 0; k < kNumClasses; ++k) pp[k] = find(kProbNames[k], true);
-  const Property *po = find("occupancy", false), *pt = find("last_time", false), *pf = find("last_frame", false),
-                 *pn = find("observations", false);
-
-  // Body: the header's count is checked against the bytes present before
-  // anything is allocated for it.
-  const std::streamoff body_start = f.tellg();
-  f.seekg(0, std::ios::end);
-  const std::streamoff body_bytes = f.tellg() - body_start;
-  f.seekg(body_start);
-  if (stride == 0 || body_start < 0 || static_cast<uint64_t>(n) > static_cast<uint64_t>(body_bytes) / stride)
-    throw data::DataError(path, "truncated: " + std::to_string(n) + " cells of " + std::to_string(stride) +
-                                    " bytes announced, " + std::to_string(body_bytes) + " bytes present");
-  std::vector<char> body(static_cast<size_t>(n) * stride);
-  f.read(body.data(), static_cast<std::streamsize>(body.size()));
-  if (static_cast<size_t>(f.gcount()) != body.size())
-    throw data::DataError(path, "truncated: " + std::to_string(n) + " cells of " + std::to_string(stride) +
-                                    " bytes announced, " + std::to_string(f.gcount()) + " bytes present");
-  if (f.peek() != std::char_traits<char>::eof()) throw data::DataError(path, "trailing bytes after the last cell");
+  const int po = find("occupancy", false), pt = find("last_time", false), pf = find("last_frame", false),
+            pn = find("observations", false);
 
   const octomap::OcTree tree(res);  // key <-> coordinate conversion
-  std::vector<CellView> cells(static_cast<size_t>(n));
+  std::vector<CellView> cells(static_cast<size_t>(t.count));
   std::unordered_set<uint64_t> seen;
   seen.reserve(cells.size());
   for (size_t i = 0; i < cells.size(); ++i) {
-    const char* r = body.data() + i * stride;
     CellView& c = cells[i];
-    const double x = read_scalar(r + px->offset, *px), y = read_scalar(r + py->offset, *py),
-                 z = read_scalar(r + pz->offset, *pz);
+    const double x = t.at(i, px), y = t.at(i, py), z = t.at(i, pz);
     if (!std::isfinite(x) || !std::isfinite(y) || !std::isfinite(z) || !key_checked(tree, x, y, z, c.key))
       throw data::DataError(path, "cell " + std::to_string(i) + " lies outside the map's extent");
     const octomap::point3d centre = tree.keyToCoord(c.key);
@@ -359,15 +255,15 @@ std::vector<CellView> read_cells_ply(const std::string& path, double* resolution
         std::abs(centre.z() - z) > 0.01 * res)
       throw data::DataError(path, "cell " + std::to_string(i) + " is not a cell centre at " + std::to_string(res) + " m");
     c.centre = Eigen::Vector3d(tree.keyToCoord(c.key[0]), tree.keyToCoord(c.key[1]), tree.keyToCoord(c.key[2]));
-    const double label = read_scalar(r + pl->offset, *pl);
+    const double label = t.at(i, pl);
     if (!(label >= 0 && label < kNumClasses))
       throw data::DataError(path, "cell " + std::to_string(i) + " has label " + std::to_string(label));
     c.label = static_cast<int32_t>(label);
-    for (int k = 0; k < kNumClasses; ++k) c.probs[k] = static_cast<float>(read_scalar(r + pp[k]->offset, *pp[k]));
-    if (po) c.occupancy = static_cast<float>(read_scalar(r + po->offset, *po));
-    if (pt) c.last_time = read_scalar(r + pt->offset, *pt);
-    if (pf) c.last_frame = static_cast<int64_t>(read_scalar(r + pf->offset, *pf));
-    if (pn) c.observations = static_cast<int64_t>(read_scalar(r + pn->offset, *pn));
+    for (int k = 0; k < kNumClasses; ++k) c.probs[k] = static_cast<float>(t.at(i, pp[k]));
+    if (po >= 0) c.occupancy = static_cast<float>(t.at(i, po));
+    if (pt >= 0) c.last_time = t.at(i, pt);
+    if (pf >= 0) c.last_frame = static_cast<int64_t>(t.at(i, pf));
+    if (pn >= 0) c.observations = static_cast<int64_t>(t.at(i, pn));
     if (!seen.insert(OccupancyMap::pack(c.key)).second)
       throw data::DataError(path, "cell " + std::to_string(i) + " appears twice");
   }

@@ -20,6 +20,7 @@
 #include <random>
 
 #include "common/data_testing.hpp"
+#include "data/lzf.hpp"
 #include "data/point_cloud_parse.hpp"
 
 namespace fs = std::filesystem;

@@ -1,6 +1,7 @@
-// The map-side PLY readers: predicted cells (read_cells_ply, our own binary
-// PLY reader) and per-day ground truth (load_ground_truth: a labelled cloud
-// through data/point_cloud_parse plus its cell checks), each with its JSON
+// The map-side PLY readers: predicted cells (read_cells_ply: data's PLY
+// vertex table plus the cells file's checks) and per-day ground truth
+// (load_ground_truth: a labelled cloud through data/point_cloud_parse plus its
+// cell checks), each with its JSON
 // side file. The first byte picks the reader and whether the side file holds
 // a valid resolution or one the fuzzer chose; the rest is the PLY file.
 #include <fuzzer/FuzzedDataProvider.h>
