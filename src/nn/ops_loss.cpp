@@ -2,6 +2,7 @@
 #include <cmath>
 
 #include "nn/ops.hpp"
+#include "nn/ops_softmax_row.hpp"
 
 namespace roctomap::nn {
 namespace {
@@ -61,13 +62,7 @@ Var cross_entropy(const Var& logits, std::span<const int32_t> targets, const Nll
   double loss = 0;
   for (int64_t r = 0; r < R; ++r) {
     const float* x = logits.value.data() + r * C;
-    float* pr = p.data() + r * C;
-    float mx = x[0];
-    for (int64_t c = 1; c < C; ++c) mx = std::max(mx, x[c]);
-    double z = 0;
-    for (int64_t c = 0; c < C; ++c) z += (pr[c] = std::exp(x[c] - mx));
-    const float inv = static_cast<float>(1.0 / z);
-    for (int64_t c = 0; c < C; ++c) pr[c] *= inv;
+    const auto [mx, z] = softmax_row(x, p.data() + r * C, C);
     if (w[r] != 0.0f) loss -= w[r] * (x[targets[r]] - mx - std::log(z));
   }
   Tensor y = Tensor::full(Shape{1}, total > 0 ? static_cast<float>(loss / total) : 0.0f);

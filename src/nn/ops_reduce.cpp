@@ -2,6 +2,7 @@
 #include <cmath>
 
 #include "nn/ops.hpp"
+#include "nn/ops_softmax_row.hpp"
 #include "nn/parallel.hpp"
 
 namespace roctomap::nn {
@@ -65,16 +66,7 @@ Var softmax(const Var& x) {
   const float* xp = x.value.data();
   float* yp = y.data();
 #pragma omp parallel for if (R * C > kParallelElems) schedule(static)
-  for (int64_t r = 0; r < R; ++r) {
-    const float* xr = xp + r * C;
-    float* yr = yp + r * C;
-    float mx = xr[0];
-    for (int64_t c = 1; c < C; ++c) mx = std::max(mx, xr[c]);
-    double z = 0;
-    for (int64_t c = 0; c < C; ++c) z += (yr[c] = std::exp(xr[c] - mx));
-    const float inv = static_cast<float>(1.0 / z);
-    for (int64_t c = 0; c < C; ++c) yr[c] *= inv;
-  }
+  for (int64_t r = 0; r < R; ++r) softmax_row(xp + r * C, yp + r * C, C);
   if (!any_recorded({&x})) return Var(y);
   const int xid = x.id;
   const Tensor yv = y;
@@ -101,10 +93,7 @@ Var log_softmax(const Var& x) {
 #pragma omp parallel for if (R * C > kParallelElems) schedule(static)
   for (int64_t r = 0; r < R; ++r) {
     const float* xr = xp + r * C;
-    float mx = xr[0];
-    for (int64_t c = 1; c < C; ++c) mx = std::max(mx, xr[c]);
-    double z = 0;
-    for (int64_t c = 0; c < C; ++c) z += std::exp(xr[c] - mx);
+    const auto [mx, z] = exp_row(xr, yp + r * C, C);  // the exps are overwritten below
     // (x - max) - log(z): x - max is exact, while rounding max + log(z) to a
     // float would cost up to half an ulp of |max| in every output.
     const float log_z = static_cast<float>(std::log(z));
