@@ -224,6 +224,44 @@ TEST_F(PointCloudParse, DamagedFilesAreRefusedNamingTheFile) {
   refused("novertex.ply", "ply\nformat ascii 1.0\nelement face 0\nproperty float x\nend_header\n", "no vertex element");
 }
 
+TEST_F(PointCloudParse, PlyVertexTableByName) {
+  // Binary little-endian: float x, uint n, double t; two vertices, then 3 bytes.
+  std::string bin = "ply\nformat binary_little_endian 1.0\nelement vertex 2\nproperty float x\nproperty uint n\n"
+                    "property double t\nend_header\n";
+  auto put = [&](const auto& v) { bin.append(reinterpret_cast<const char*>(&v), sizeof v); };
+  put(1.5f), put(uint32_t{4000000000u}), put(0.1), put(-2.0f), put(uint32_t{7}), put(1e300);
+  write("table.ply", bin + "abc");
+  const PlyVertexTable t = parse_ply_vertex_table(path("table.ply"));
+  EXPECT_EQ(t.format, "binary_little_endian");
+  EXPECT_EQ(t.elements, std::vector<std::string>{"vertex"});
+  ASSERT_EQ(t.properties, (std::vector<std::string>{"x", "n", "t"}));
+  EXPECT_FALSE(t.has_list);
+  ASSERT_EQ(t.count, 2u);
+  EXPECT_EQ(t.find("t"), 2);
+  EXPECT_EQ(t.find("y"), -1);
+  EXPECT_EQ(t.at(0, 0), 1.5);
+  EXPECT_EQ(t.at(0, 1), 4000000000.0);
+  EXPECT_EQ(t.at(0, 2), 0.1);
+  EXPECT_EQ(t.at(1, 0), -2.0);
+  EXPECT_EQ(t.at(1, 1), 7.0);
+  EXPECT_EQ(t.at(1, 2), 1e300);
+  EXPECT_EQ(t.trailing_bytes, 3u);
+  write("short_table.ply", bin.substr(0, bin.size() - 1));
+  expect_data_error([&] { parse_ply_vertex_table(path("short_table.ply")); }, path("short_table.ply"), "truncated");
+
+  // ascii with a face element (lists) before the vertices; no x, y, z needed.
+  write("ascii_table.ply", "ply\nformat ascii 1.0\nelement face 1\nproperty list uchar int idx\nelement vertex 1\n"
+                           "property int label\nproperty list uchar float w\nend_header\n3 0 1 2\n-5 2 0.5 0.25\n");
+  const PlyVertexTable a = parse_ply_vertex_table(path("ascii_table.ply"));
+  EXPECT_EQ(a.elements, (std::vector<std::string>{"face", "vertex"}));
+  EXPECT_TRUE(a.has_list);
+  ASSERT_EQ(a.count, 1u);
+  EXPECT_EQ(a.at(0, 0), -5.0);
+  EXPECT_EQ(a.at(0, 1), 0.0);  // a list's column
+  write("text.ply", "hello\n");
+  expect_data_error([&] { parse_ply_vertex_table(path("text.ply")); }, path("text.ply"), "not a PLY file");
+}
+
 TEST(Lzf, DecompressesLiteralsAndOverlappingBackReferences) {
   // "abcabcabcabc": literals "abc", then a back reference of 9 at distance 3.
   const uint8_t in[] = {2, 'a', 'b', 'c', static_cast<uint8_t>((7 << 5) | 0), 0, 2};

@@ -9,6 +9,7 @@
 #include <map>
 #include <random>
 
+#include "data/day_meta.hpp"
 #include "data/semantickitti.hpp"
 #include "data/velodyne_bin.hpp"
 #include "core/classes.hpp"
@@ -258,4 +259,42 @@ TEST(SemanticKittiSample, RealScan) {
   EXPECT_EQ(class_hist[kIgnoreLabel] + class_hist[kBackground] + class_hist[kCar] + class_hist[kPedestrian] +
                 class_hist[kCyclist],
             50);
+}
+
+TEST_F(TinySequence, WrittenFormatsAndDayYaml) {
+  // The simulator's compact numbers, and calib.txt with the identity Tr.
+  Pose p = Pose::Identity();
+  p.translation() << 1.5, -0.25, 1.0 / 3.0;
+  write_poses((dir / "p.txt").string(), {p}, Pose::Identity(), {true, 9});
+  std::ifstream pf(dir / "p.txt");
+  std::string line;
+  std::getline(pf, line);
+  EXPECT_EQ(line, "1.000000000e+00 0.000000000e+00 0.000000000e+00 1.500000000e+00 0.000000000e+00 1.000000000e+00 "
+                  "0.000000000e+00 -2.500000000e-01 0.000000000e+00 0.000000000e+00 1.000000000e+00 3.333333333e-01");
+  write_times((dir / "t.txt").string(), {0.0, 12.5}, {true, 6});
+  std::ifstream tf(dir / "t.txt");
+  std::string t0, t1;
+  tf >> t0 >> t1;
+  EXPECT_EQ(t0, "0.000000e+00");
+  EXPECT_EQ(t1, "1.250000e+01");
+  write_calib((dir / "c.txt").string());
+  std::ifstream cf(dir / "c.txt");
+  const std::string calib{std::istreambuf_iterator<char>(cf), std::istreambuf_iterator<char>()};
+  EXPECT_NE(calib.find("P2: 1 0 0 0 0 1 0 0 0 0 1 0\n"), std::string::npos);
+  EXPECT_NE(calib.find("Tr: 1 0 0 0 0 1 0 0 0 0 1 0\n"), std::string::npos);
+
+  // day.yaml: written, read back; absent file or key: no start time.
+  const std::string yaml = (dir / "day.yaml").string();
+  EXPECT_FALSE(read_day_start_time(yaml).has_value());
+  write_day_yaml(yaml, {3, 205200.0, 80, "a note"});
+  std::ifstream yf(yaml);
+  const std::string text{std::istreambuf_iterator<char>(yf), std::istreambuf_iterator<char>()};
+  EXPECT_EQ(text, "day: 3\nstart_time: 205200.0  # a note\nscans: 80\n");
+  EXPECT_EQ(read_day_start_time(yaml), 205200.0);
+  std::ofstream(yaml) << "day: 3\n";
+  EXPECT_FALSE(read_day_start_time(yaml).has_value());
+  std::ofstream(yaml) << "start_time: soon\n";
+  expect_data_error([&] { read_day_start_time(yaml); }, "day.yaml", "not a number");
+  std::ofstream(yaml) << "start_time: [1, 2\n";
+  expect_data_error([&] { read_day_start_time(yaml); }, "day.yaml", "not valid YAML");
 }
