@@ -26,12 +26,8 @@ std::vector<float> inverse_frequency_weights(const std::vector<ObjectSample>& se
 }
 
 nn::WeightsMeta detector_meta(const nn::PointNet& model) {
-  nn::WeightsMeta meta;
-  meta.architecture = model.architecture();
-  meta.class_names = class_names();
-  meta.attributes["model"] = "detector";
-  meta.attributes["input_normalisation"] = "points centred on the cluster centroid";
-  return meta;
+  return trained_model_meta(model.architecture(), "detector", "input_normalisation",
+                            "points centred on the cluster centroid");
 }
 
 // loss.png and accuracy.png beside metrics.csv.
@@ -118,9 +114,7 @@ std::vector<DetectorEpoch> train_detector(nn::PointNet& model, const std::vector
   TrainingLog<DetectorEpoch> log(cfg.out_dir, detector_curves());
   log.resume(cfg.resume, store, adam, model.architecture(), "detector");
   const int start_epoch = log.start_epoch();
-  nn::NllOptions loss_opt;
-  loss_opt.ignore_index = kIgnoreLabel;
-  if (cfg.class_weights) loss_opt.class_weights = inverse_frequency_weights(train);
+  const nn::NllOptions loss_opt = training_loss(cfg.class_weights ? inverse_frequency_weights(train) : std::vector<float>{});
 
   const size_t nbatches = (train.size() + cfg.batch - 1) / cfg.batch;
   nn::Tape tape;
@@ -165,12 +159,7 @@ std::vector<DetectorEpoch> train_detector(nn::PointNet& model, const std::vector
     e.lr = adam.lr();
     e.train_loss = loss_sum / seen;
     e.train_accuracy = static_cast<double>(correct) / seen;
-    if (!val.empty()) {
-      const ClusterEval ev = evaluate_clusters(model, val, cfg.batch);
-      e.val_loss = ev.loss;
-      e.val_accuracy = ev.accuracy;
-      e.val_mean_accuracy = ev.mean_accuracy;
-    }
+    if (!val.empty()) record_validation(e, evaluate_clusters(model, val, cfg.batch));
     e.seconds = bar.elapsed_seconds();
     if (cfg.progress) {
       char status[128];

@@ -84,12 +84,8 @@ std::vector<CurvePlot> fusion_curves(bool with_val) {
 }  // namespace
 
 nn::WeightsMeta fusion_meta(const nn::FusionLstm& model) {
-  nn::WeightsMeta meta;
-  meta.architecture = model.architecture();
-  meta.class_names = class_names();
-  meta.attributes["model"] = "fusion";
-  meta.attributes["input"] = "cell observation f_cell (Eq. 7): mean of the points' detector features";
-  return meta;
+  return trained_model_meta(model.architecture(), "fusion", "input",
+                            "cell observation f_cell (Eq. 7): mean of the points' detector features");
 }
 
 std::vector<float> target_class_weights(const ObservationSet& set) {
@@ -187,9 +183,7 @@ FusionTrainResult train_fusion(nn::FusionLstm& model, const ObservationSet& trai
     result.stopped_early = es.at("stopped");
   }
   const int start_epoch = log.start_epoch();
-  nn::NllOptions loss_opt;
-  loss_opt.ignore_index = kIgnoreLabel;
-  if (cfg.class_weights) loss_opt.class_weights = target_class_weights(train);
+  const nn::NllOptions loss_opt = training_loss(cfg.class_weights ? target_class_weights(train) : std::vector<float>{});
 
   const size_t nbatches = (train.size() + cfg.batch - 1) / cfg.batch;
   nn::Tape tape;
@@ -253,12 +247,7 @@ FusionTrainResult train_fusion(nn::FusionLstm& model, const ObservationSet& trai
     e.train_accuracy = tally.accuracy();
     e.train_mean_accuracy = tally.mean_accuracy();
     e.steps_per_second = train_seconds > 0 ? observed / train_seconds : 0;
-    if (with_val) {
-      const SequenceEval ev = evaluate_sequences(model, val, cfg.val_batch, cfg.segment, cfg.mntd);
-      e.val_loss = ev.loss;
-      e.val_accuracy = ev.accuracy;
-      e.val_mean_accuracy = ev.mean_accuracy;
-    }
+    if (with_val) record_validation(e, evaluate_sequences(model, val, cfg.val_batch, cfg.segment, cfg.mntd));
     e.seconds = bar.elapsed_seconds();
     if (cfg.progress) {
       char status[160];

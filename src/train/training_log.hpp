@@ -12,8 +12,11 @@
 #include <nlohmann/json.hpp>
 #include <string>
 #include <type_traits>
+#include <utility>
 #include <vector>
 
+#include "core/classes.hpp"
+#include "nn/ops.hpp"
 #include "nn/optim.hpp"
 #include "nn/weights_io.hpp"
 
@@ -37,6 +40,36 @@ void write_metrics_csv(const std::string& path, const std::vector<std::string>& 
                        const std::vector<std::vector<double>>& rows);
 void write_curves(const std::string& dir, const std::vector<CurvePlot>& plots, const std::vector<std::string>& columns,
                   const std::vector<std::vector<double>>& rows);
+
+// The meta of a trained model's weight file: its architecture, the class
+// names, `model` (detector or fusion) and what its input is.
+inline nn::WeightsMeta trained_model_meta(const std::string& architecture, const std::string& model,
+                                          const std::string& input_key, const std::string& input) {
+  nn::WeightsMeta meta;
+  meta.architecture = architecture;
+  meta.class_names = class_names();
+  meta.attributes["model"] = model;
+  meta.attributes[input_key] = input;
+  return meta;
+}
+
+// The training loss of both loops: NLL that skips "do not care" targets,
+// weighted per class when weights are given (empty: all ones).
+inline nn::NllOptions training_loss(std::vector<float> class_weights) {
+  nn::NllOptions opt;
+  opt.ignore_index = kIgnoreLabel;
+  opt.class_weights = std::move(class_weights);
+  return opt;
+}
+
+// An epoch's validation columns from an evaluation of the held-out set (both
+// loops' evaluations report loss, accuracy and mean accuracy).
+template <class Epoch, class Eval>
+void record_validation(Epoch& e, const Eval& ev) {
+  e.val_loss = ev.loss;
+  e.val_accuracy = ev.accuracy;
+  e.val_mean_accuracy = ev.mean_accuracy;
+}
 
 template <class Epoch>
 class TrainingLog {
