@@ -162,6 +162,35 @@ std::vector<int> list_kitti_object_frames(const std::string& training_dir) {
   return frames;
 }
 
+std::vector<int> list_labelled_kitti_frames(const std::string& training_dir) {
+  const std::vector<int> frames = list_kitti_object_frames(training_dir);
+  const fs::path dir(training_dir);
+  std::error_code ec;
+  for (const char* sub : {"label_2", "calib"})
+    if (!fs::is_directory(dir / sub, ec))
+      throw DataError((dir / sub).string(), std::string("KITTI ") + (sub[0] == 'l' ? "label" : "calibration") +
+                                                " folder not found (the scans in velodyne/ need it)");
+  for (int index : frames) {
+    const std::string name = kitti_frame_name(index);
+    for (const char* sub : {"label_2", "calib"})
+      if (!fs::is_regular_file(dir / sub / (name + ".txt"), ec))
+        throw DataError((dir / sub / (name + ".txt")).string(),
+                        "missing: the scan velodyne/" + name + ".bin has no " +
+                            (sub[0] == 'l' ? "label file" : "calibration file"));
+  }
+  // Label files of frames that have no scan.
+  for (const auto& e : fs::directory_iterator(dir / "label_2", ec)) {
+    const std::string stem = e.path().stem().string();
+    if (e.path().extension() != ".txt" || stem.size() != 6 ||
+        !std::all_of(stem.begin(), stem.end(), [](char c) { return c >= '0' && c <= '9'; }))
+      continue;
+    if (!std::binary_search(frames.begin(), frames.end(), std::stoi(stem)))
+      throw DataError(e.path().string(), "labels for frame " + stem + ", which has no scan (velodyne/" + stem + ".bin)");
+  }
+  if (ec) throw DataError((dir / "label_2").string(), "cannot list folder: " + ec.message());
+  return frames;
+}
+
 bool in_camera_view(const KittiCalib& calib, const Eigen::Vector3f& p) {
   const ImagePoint q = project(velo_to_image(calib), p);
   return q.depth > 0 && q.u >= 0 && q.u < calib.image_width && q.v >= 0 && q.v < calib.image_height;

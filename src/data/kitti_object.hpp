@@ -84,6 +84,12 @@ KittiObjectFrame read_kitti_object_frame(const std::string& training_dir, int in
 // DataError when that folder is missing.
 std::vector<int> list_kitti_object_frames(const std::string& training_dir);
 
+// The frames of a labelled KITTI object folder (training, evaluation): those of
+// list_kitti_object_frames, after checking that every scan has its
+// label_2/NNNNNN.txt and calib/NNNNNN.txt and that no label file names a frame
+// without a scan (a copy that lost files). DataError naming the file otherwise.
+std::vector<int> list_labelled_kitti_frames(const std::string& training_dir);
+
 // Whether a lidar point lies in the left colour camera's image: projected
 // with P2 * R0_rect * Tr_velo_to_cam it is in front of the camera and inside
 // the image.

@@ -30,7 +30,7 @@ std::vector<ObjectSample> kitti_object_samples(const std::string& training_dir, 
   KittiSampleStats local;
   KittiSampleStats& st = stats ? *stats : local;
   std::vector<ObjectSample> out;
-  std::vector<int> frames = data::list_kitti_object_frames(training_dir);
+  std::vector<int> frames = data::list_labelled_kitti_frames(training_dir);
   if (max_frames > 0 && static_cast<int>(frames.size()) > max_frames) frames.resize(max_frames);
   for (int index : frames) {
     nn::Rng rng(seed * 7919u + static_cast<uint64_t>(index));

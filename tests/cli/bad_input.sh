@@ -67,6 +67,18 @@ row "malformed label_2 line" "000000\.txt.*line 1" -- "$bin" eval detector --mod
 echo "Car 0.00 0 -1.58 587.01 173.33 614.12 200.12 1.65 1.67 3.64 -0.65 1.71 46.70 -1.59" > "$work/k/label_2/000000.txt"
 sed -i 's/^R0_rect: .*/R0_rect: 1 0 0 0 1/' "$work/k/calib/000000.txt"
 row "malformed KITTI calib line" "000000\.txt.*R0_rect" -- "$bin" eval detector --model "$det" --kitti "$work/k"
+sed -i 's/^R0_rect: .*/R0_rect: 1 0 0 0 1 0 0 0 1/' "$work/k/calib/000000.txt"
+echo "Car 0.00 0 -1.58 587.01 173.33 614.12 200.12 1.65 nan 3.64 -0.65 1.71 46.70 -1.59" > "$work/k/label_2/000000.txt"
+row "KITTI box with a NaN size" "000000\.txt.*line 1.*field 10" -- "$bin" eval detector --model "$det" --kitti "$work/k"
+echo "Bus 0.00 0 -1.58 587.01 173.33 614.12 200.12 1.65 1.67 3.64 -0.65 1.71 46.70 -1.59" > "$work/k/label_2/000000.txt"
+row "KITTI unknown class name" "000000\.txt.*line 1.*Bus" -- "$bin" train detector --kitti "$work/k" --out "$work/kt" --epochs 1 --quiet
+echo "Car 0.00 0 -1.58 587.01 173.33 614.12 200.12 1.65 1.67 3.64 -0.65 1.71 46.70 -1.59" > "$work/k/label_2/000000.txt"
+cp "$work/k/label_2/000000.txt" "$work/k/label_2/000005.txt"
+row "KITTI labels for a frame without a scan" "label_2/000005\.txt.*no scan" -- "$bin" eval detector --model "$det" --kitti "$work/k"
+rm "$work/k/label_2/000005.txt"; cp "$work/k/velodyne/000000.bin" "$work/k/velodyne/000002.bin"; cp "$work/k/calib/000000.txt" "$work/k/calib/000002.txt"
+row "KITTI scan without a label file" "label_2/000002\.txt.*no label file" -- "$bin" train detector --kitti "$work/k" --out "$work/kt" --epochs 1 --quiet
+mv "$work/k/label_2" "$work/k/labels_elsewhere"
+row "KITTI scans but no label folder" "label_2.*label folder not found" -- "$bin" eval detector --model "$det" --kitti "$work/k"
 
 # Weight files: a missing dataset, a wrong shape, another format version, another architecture.
 h5edit() {  # h5edit SRC DST PYTHON-STATEMENTS-ON-f

@@ -450,6 +450,8 @@ TEST_F(KittiObjectErrors, MalformedLabelLines) {
                             "15 fields"},
                        Case{"Car 0.00 0 1.85 387.63 181.54 x 203.12 1.67 1.87 3.69 -16.53 2.39 58.49 1.57", "field 7"},
                        Case{"Car 0.00 0 1.85 387.63 181.54 423.81 203.12 1.67 1.87 3.69 -16.53 nan 58.49 1.57", "field 13"},
+                       Case{"Car 0.00 0 1.85 387.63 181.54 423.81 203.12 1.67 nan 3.69 -16.53 2.39 58.49 1.57", "field 10"},
+                       Case{"Pedestrian 0 0 0 1 2 3 4 inf 0.6 0.8 1 2 3 0", "field 9"},
                        Case{"Car 0.00 0.5 1.85 387.63 181.54 423.81 203.12 1.67 1.87 3.69 -16.53 2.39 58.49 1.57", "occluded"},
                        Case{"Bus 0.00 0 1.85 387.63 181.54 423.81 203.12 1.67 1.87 3.69 -16.53 2.39 58.49 1.57", "Bus"}}) {
     const std::string p = write("bad.txt", std::string(kGoodLabel) + c.line + "\n");
@@ -511,6 +513,43 @@ TEST_F(KittiObjectErrors, MissingFilesAndFolders) {
   const std::string msg = error_of([&] { read_kitti_object_frame(root, 3); });
   EXPECT_NE(msg.find("000003.txt"), std::string::npos) << msg;
   EXPECT_NE(error_of([&] { read_kitti_object_frame(root, 4); }).find("000004.bin"), std::string::npos);
+}
+
+TEST_F(KittiObjectErrors, LabelledFolderPairsScansLabelsAndCalibration) {
+  const std::string root = dir_.string();
+  fs::create_directories(dir_ / "velodyne");
+  write("velodyne/000001.bin", "");
+  write("velodyne/000003.bin", "");
+  // Scans but no labels at all.
+  std::string msg = error_of([&] { list_labelled_kitti_frames(root); });
+  EXPECT_NE(msg.find(root + "/label_2"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("label folder not found"), std::string::npos) << msg;
+  fs::create_directories(dir_ / "label_2");
+  fs::create_directories(dir_ / "calib");
+  write("label_2/000001.txt", kGoodLabel);
+  write("calib/000001.txt", "");
+  write("calib/000003.txt", "");
+  // A scan without its label file.
+  msg = error_of([&] { list_labelled_kitti_frames(root); });
+  EXPECT_NE(msg.find("label_2/000003.txt"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("velodyne/000003.bin has no label file"), std::string::npos) << msg;
+  write("label_2/000003.txt", kGoodLabel);
+  EXPECT_EQ(list_labelled_kitti_frames(root), (std::vector<int>{1, 3}));
+  // Labels of a frame that has no scan.
+  write("label_2/000007.txt", kGoodLabel);
+  msg = error_of([&] { list_labelled_kitti_frames(root); });
+  EXPECT_NE(msg.find("label_2/000007.txt"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("no scan"), std::string::npos) << msg;
+  fs::remove(dir_ / "label_2/000007.txt");
+  // A scan without calibration.
+  fs::remove(dir_ / "calib/000003.txt");
+  msg = error_of([&] { list_labelled_kitti_frames(root); });
+  EXPECT_NE(msg.find("calib/000003.txt"), std::string::npos) << msg;
+}
+
+TEST(KittiObject, RealFolderIsFullyLabelled) {
+  SKIP_WITHOUT_KITTI();
+  EXPECT_EQ(list_labelled_kitti_frames(kTraining), list_kitti_object_frames(kTraining));
 }
 
 }  // namespace
