@@ -11,6 +11,7 @@
 #include "pipeline/ground_truth_job.hpp"
 #include "pipeline/train_fusion_job.hpp"
 #include "sim/simulate.hpp"
+#include "common/sim_testing.hpp"
 
 namespace roctomap {
 namespace {
@@ -22,12 +23,7 @@ class GroundTruthLookup : public roctomap::testing::TempDirTest {
  protected:
   void SetUp() override {
     TempDirTest::SetUp();
-    sim::SimConfig sc = sim::preset("small");
-    sc.days = 2;
-    sc.scans_per_day = 2;
-    sc.sensor.azimuth_steps = 128;
-    sc.bev_days = {};
-    sim::simulate_dataset(sc, path("sim"));
+    roctomap::testing::simulate_tiny_lot(path("sim"), 2, 2, 128);
   }
   // A one-cell map, unlike anything built from the scans.
   static mapping::GroundTruthMap one_cell() {

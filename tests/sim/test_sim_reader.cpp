@@ -9,6 +9,7 @@
 #include "data/semantickitti.hpp"
 #include "sim/simulate.hpp"
 #include "core/classes.hpp"
+#include "common/sim_testing.hpp"
 
 namespace fs = std::filesystem;
 using namespace roctomap;
@@ -16,12 +17,7 @@ using namespace roctomap;
 TEST(SimulatorOutput, ReadsBackThroughTheSemanticKittiReader) {
   const fs::path dir = fs::temp_directory_path() / ("roctomap_sim_reader_" + std::to_string(::getpid()));
   fs::remove_all(dir);
-  sim::SimConfig cfg = sim::preset("small");
-  cfg.days = 2;
-  cfg.scans_per_day = 5;
-  cfg.sensor.azimuth_steps = 256;
-  cfg.bev_days = {};
-  sim::simulate_dataset(cfg, dir.string());
+  roctomap::testing::simulate_tiny_lot(dir.string(), 2, 5, 256);
 
   const std::vector<std::string> seqs = data::list_sequences(dir.string());
   ASSERT_EQ(seqs, (std::vector<std::string>{"01", "02"}));

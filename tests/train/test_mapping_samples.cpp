@@ -16,6 +16,7 @@
 #include "core/classes.hpp"
 #include "train/detector_eval.hpp"
 #include "train/mapping_samples.hpp"
+#include "common/sim_testing.hpp"
 
 namespace fs = std::filesystem;
 using namespace roctomap;
@@ -73,12 +74,7 @@ class MappingSamples : public roctomap::testing::TempDirTest {
  protected:
   void SetUp() override {
     TempDirTest::SetUp();
-    sim::SimConfig cfg = sim::preset("small");
-    cfg.days = 2;
-    cfg.scans_per_day = 4;
-    cfg.sensor.azimuth_steps = 256;
-    cfg.bev_days = {};
-    sim::simulate_dataset(cfg, path("lot"));
+    roctomap::testing::simulate_tiny_lot(path("lot"), 2, 4, 256);
   }
 };
 

@@ -12,6 +12,7 @@
 #include "nn/weights_io.hpp"
 #include "sim/simulate.hpp"
 #include "train/observations.hpp"
+#include "common/sim_testing.hpp"
 
 using namespace roctomap;
 using roctomap::mapping::GroundTruthCell;
@@ -272,12 +273,7 @@ class RecordObservations : public roctomap::testing::TempDirTest {};
 
 TEST_F(RecordObservations, MapsTheDaysAndLabelsEveryObservationWithItsDaysGroundTruth) {
   // Two simulated days through an (untrained) detector and a Bayes map.
-  sim::SimConfig sc = sim::preset("small");
-  sc.days = 2;
-  sc.scans_per_day = 3;
-  sc.sensor.azimuth_steps = 256;
-  sc.bev_days = {};
-  sim::simulate_dataset(sc, path("sim"));
+  roctomap::testing::simulate_tiny_lot(path("sim"), 2, 3, 256);
   const std::vector<std::string> days{"01", "02"};
   std::vector<GroundTruthMap> gts;
   for (const auto& d : days)
