@@ -45,7 +45,7 @@ void add_train(CLI::App& app) {
   det->add_option("--clip", opts->train.clip_grad_norm, "Gradient-norm clipping (0: off)")->capture_default_str();
   det->add_option("--per-class", opts->per_class, "Simulated clusters per class")
       ->capture_default_str()->check(CLI::PositiveNumber);
-  det->add_option("--val-fraction", opts->val_fraction, "Fraction held out for validation")
+  det->add_option("--val-fraction", opts->val_fraction, "Fraction held out for validation (--kitti: whole frames)")
       ->capture_default_str()->check(CLI::Range(0.0f, 0.9f));
   det->add_option("--max-points", opts->sim.max_points, "Points per cluster at most")->capture_default_str();
   det->add_option("--seed", opts->train.seed, "Random seed (data, initialisation, shuffling)")->capture_default_str();

@@ -12,6 +12,7 @@
 #include "nn/weights_io.hpp"
 #include "pipeline/stage.hpp"
 #include "train/kitti_samples.hpp"
+#include "train/sample_split.hpp"
 
 namespace roctomap::pipeline {
 namespace {
@@ -92,6 +93,11 @@ TrainDetectorResult run_train_detector(const TrainDetectorJob& job) {
     val = mapping_cluster_samples(job.data_root,
                                   data::parse_day_list(job.val_days, data::list_sequences(job.data_root)), mc, &vst);
     log_mapping_samples("validation days " + job.val_days, vst);
+  } else if (!job.kitti_dir.empty() && job.data_root.empty()) {
+    // Whole KITTI frames held out: no frame's clusters on both sides.
+    SampleSplit split = split_by_source(train, job.val_fraction, cfg.seed);
+    train = std::move(split.train);
+    val = std::move(split.val);
   } else {
     // The first fraction of the shuffled clusters. Clusters of nearby scans of
     // one day are near copies: val_days gives the honest validation.

@@ -3,8 +3,9 @@
 // experiment's two detector stages run it: pretraining on KITTI object
 // frames (kitti_dir) or simulated object clusters, or fine-tuning on the
 // detector's own clusters of labelled mapping days (data_root). The
-// validation set is val_days when given, else the first val_fraction of the
-// shuffled clusters.
+// validation set is val_days when given; for KITTI, whole frames holding at
+// least val_fraction of the clusters (no frame on both sides); else the
+// first val_fraction of the shuffled clusters.
 //
 //   OUT/detector.h5, checkpoint.h5, metrics.csv, loss.png, accuracy.png (train_detector)
 //   OUT/summary.json   the final model on the validation set

@@ -58,6 +58,7 @@ std::vector<ObjectSample> kitti_object_samples(const std::string& training_dir, 
     for (size_t b = 0; b < per_box.size(); ++b) {
       if (static_cast<int>(per_box[b].size()) < config.min_object_points) continue;
       out.push_back(take(scan, per_box[b], frame.box_class[b], config.max_points, rng));
+      out.back().source = index;
       ++st.samples_per_class[frame.box_class[b]];
     }
     // Background: clusters made only of background points.
@@ -71,6 +72,7 @@ std::vector<ObjectSample> kitti_object_samples(const std::string& training_dir, 
         continue;
       }
       out.push_back(take(scan, c.indices, kBackground, config.max_points, rng));
+      out.back().source = index;
       ++st.samples_per_class[kBackground];
     }
     ++st.frames;

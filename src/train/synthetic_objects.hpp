@@ -12,6 +12,7 @@ namespace roctomap {
 struct ObjectSample {
   std::vector<float> points;  // [n, 3] x, y, z in the sensor frame
   int label = 0;              // Class
+  int64_t source = -1;        // the frame it was cut from (KITTI frame number); -1: none
 };
 
 struct SyntheticObjectConfig {

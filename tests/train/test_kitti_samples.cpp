@@ -3,7 +3,10 @@
 // in the camera's view and touch no labelled object.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+
 #include "common/data_testing.hpp"
+#include "data/kitti_object.hpp"
 #include "core/classes.hpp"
 #include "train/kitti_samples.hpp"
 
@@ -29,7 +32,10 @@ TEST(KittiSamples, ObjectsFromBoxesBackgroundFromCleanClusters) {
   // Background clusters in the camera's view: walls, poles, vegetation.
   EXPECT_GE(st.samples_per_class[kBackground], 30);
   EXPECT_GT(st.skipped_clusters, 0) << "clusters touching objects or outside the view must be left out";
+  const std::vector<int> frames = data::list_kitti_object_frames(roctomap::testing::kKittiTraining);
   for (const ObjectSample& s : samples) {
+    // Each sample names the frame it was cut from (the frame-level validation split).
+    EXPECT_TRUE(std::find(frames.begin(), frames.end(), s.source) != frames.end()) << s.source;
     EXPECT_GE(s.points.size() / 3, 10u);
     EXPECT_LE(s.points.size() / 3, 512u);
   }
