@@ -81,6 +81,15 @@ void check_output_dir(const std::string& path) {
 
 void remove_quietly(const std::string& path) { ::unlink(path.c_str()); }
 
+void write_text_atomic(const std::string& path, const std::string& text) {
+  AtomicWrite w(path);
+  std::FILE* f = std::fopen(w.temp().c_str(), "wb");
+  const bool ok = f && std::fwrite(text.data(), 1, text.size(), f) == text.size();
+  const bool closed = f && std::fclose(f) == 0;
+  if (!ok || !closed) throw std::runtime_error(path + ": cannot write");
+  w.commit();
+}
+
 AtomicWrite::AtomicWrite(const std::string& path) : path_(path) {
   check_output_dir(path);
   temp_ = temp_path_for(path);

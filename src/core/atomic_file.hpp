@@ -18,6 +18,11 @@ void commit_atomic(const std::string& temp, const std::string& path);
 // and is writable, and path itself is not a directory.
 void check_output_dir(const std::string& path);
 
+// Writes `text` to path atomically (an AtomicWrite). Throws std::runtime_error
+// "PATH: cannot write" (or check_output_dir's error) on failure; the old file
+// stays.
+void write_text_atomic(const std::string& path, const std::string& text);
+
 // Removes a file, ignoring every error (cleanup on a failure path).
 void remove_quietly(const std::string& path);
 

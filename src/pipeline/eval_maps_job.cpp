@@ -29,7 +29,7 @@ std::vector<std::string> subfolders(const fs::path& dir) {
 
 void write_text(const std::string& path, const std::string& text) {
   core::check_output_dir(path);
-  write_text_file(path, text);
+  core::write_text_atomic(path, text);
 }
 
 nlohmann::json read_json(const std::string& path) {

@@ -15,6 +15,7 @@
 #include "mapping/mntd.hpp"
 #include "pipeline/experiment_stages.hpp"
 #include "pipeline/ground_truth_job.hpp"
+#include "core/atomic_file.hpp"
 
 namespace roctomap::pipeline {
 namespace fs = std::filesystem;
@@ -94,7 +95,7 @@ void write_experiment_report(const ExperimentConfig& c, const std::string& root,
   std::snprintf(b, sizeof b, "\nThis run: %.1f s.\n", total);
   md += b;
   md += "\n## Settings\n\n```json\n" + report["settings"].dump(2) + "\n```\n";
-  write_text_file((fs::path(c.out_dir) / "report.md").string(), md);
+  core::write_text_atomic((fs::path(c.out_dir) / "report.md").string(), md);
 }
 
 void write_experiment_figures(const ExperimentConfig& c, const std::vector<std::string>& test_days, const json& report,
@@ -132,7 +133,7 @@ void write_experiment_figures(const ExperimentConfig& c, const std::vector<std::
 
 void write_experiment_json(const ExperimentConfig& c, json report, const std::vector<StageTime>& times) {
   for (const StageTime& t : times) report["stages"].push_back({{"stage", t.stage}, {"seconds", t.seconds}, {"reused", t.reused}});
-  write_text_file((fs::path(c.out_dir) / "report.json").string(), report.dump(2) + "\n");
+  core::write_text_atomic((fs::path(c.out_dir) / "report.json").string(), report.dump(2) + "\n");
 }
 
 }  // namespace roctomap::pipeline

@@ -45,15 +45,6 @@ void take_occupancy(std::vector<mapping::CellView>& cells, const mapping::Semant
   }
 }
 
-void write_file(const std::string& path, const std::string& text) {
-  core::AtomicWrite w(path);
-  std::FILE* f = std::fopen(w.temp().c_str(), "wb");
-  const bool ok = f && std::fwrite(text.data(), 1, text.size(), f) == text.size();
-  const bool closed = f && std::fclose(f) == 0;
-  if (!ok || !closed) throw std::runtime_error(path + ": cannot write");
-  w.commit();
-}
-
 std::string read_file(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
   return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
@@ -199,7 +190,7 @@ InferSummary run_infer(const InferConfig& config, const mapping::Detector& detec
   cb.day_end = [&](const mapping::DayInfo& day) {
     day_exports(day);
     days_done.push_back(day.name);
-    write_file(timing_path, timing);
+    core::write_text_atomic(timing_path, timing);
     // The map of each day gets its own file and progress.json, written after
     // it, is what names the current one: a run killed between the two finds
     // the previous day's map and progress together.
@@ -212,7 +203,7 @@ InferSummary run_infer(const InferConfig& config, const mapping::Detector& detec
       const nlohmann::json progress = {{"days_done", days_done},
                                        {"next_frame", day.first_frame + static_cast<int64_t>(day.scans)},
                                        {"map", name}};
-      write_file((dir / "progress.json").string(), progress.dump(2) + "\n");
+      core::write_text_atomic((dir / "progress.json").string(), progress.dump(2) + "\n");
       if (!previous.empty() && previous != name) fs::remove(dir / previous);
     }
   };
@@ -221,7 +212,7 @@ InferSummary run_infer(const InferConfig& config, const mapping::Detector& detec
   summary.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
   summary.median = {median(ground), median(cluster), median(network), median(insert),
                     median(pooling), median(fusion), median(total)};
-  write_file(timing_path, timing);
+  core::write_text_atomic(timing_path, timing);
   // The last day's map becomes map.h5 (a hard link, then the progress, then
   // the day's name goes: a kill at any point leaves progress.json naming a file
   // that exists).
@@ -236,7 +227,7 @@ InferSummary run_infer(const InferConfig& config, const mapping::Detector& detec
     fs::create_hard_link(dir / name, dir / "map.h5", ec);
     if (ec) fs::copy_file(dir / name, dir / "map.h5", fs::copy_options::overwrite_existing);
     progress["map"] = "map.h5";
-    write_file((dir / "progress.json").string(), progress.dump(2) + "\n");
+    core::write_text_atomic((dir / "progress.json").string(), progress.dump(2) + "\n");
     fs::remove(dir / name);
   }
   for (size_t m = 0; m < maps.size(); ++m) {

@@ -29,19 +29,9 @@ bool stage_done(const std::string& dir, const json& inputs) {
   return s.contains("inputs") && s["inputs"] == inputs;
 }
 
-void write_text_file(const std::string& path, const std::string& text) {
-  core::AtomicWrite w(path);
-  {
-    std::ofstream out(w.temp(), std::ios::binary);
-    out << text;
-    if (!out) throw std::runtime_error(path + ": cannot write");
-  }
-  w.commit();
-}
-
 void mark_stage_done(const std::string& dir, const json& inputs, double seconds, const json& outputs) {
   fs::create_directories(dir);
-  write_text_file((fs::path(dir) / "stage.json").string(),
+  core::write_text_atomic((fs::path(dir) / "stage.json").string(),
                   json{{"inputs", inputs}, {"seconds", seconds}, {"outputs", outputs}}.dump(2) + "\n");
 }
 
@@ -67,7 +57,7 @@ StageTime run_stage(const std::string& name, const std::string& dir, const json&
   }
   fs::create_directories(dir);
   fs::remove(fs::path(dir) / "stage.json");
-  write_text_file(started, inputs.dump(2) + "\n");
+  core::write_text_atomic(started, inputs.dump(2) + "\n");
   spdlog::info("[{}] {}", name, resume ? "resuming" : "running");
   const auto start = std::chrono::steady_clock::now();
   const json outputs = fn(resume);

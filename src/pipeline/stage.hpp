@@ -32,7 +32,5 @@ nlohmann::json read_stage(const std::string& dir);
 StageTime run_stage(const std::string& name, const std::string& dir, const nlohmann::json& inputs,
                     const std::function<nlohmann::json(bool resume)>& fn);
 
-// Writes a text file atomically; std::runtime_error naming it when it cannot.
-void write_text_file(const std::string& path, const std::string& text);
 
 }  // namespace roctomap::pipeline

@@ -13,6 +13,7 @@
 #include "pipeline/stage.hpp"
 #include "train/kitti_samples.hpp"
 #include "train/sample_split.hpp"
+#include "core/atomic_file.hpp"
 
 namespace roctomap::pipeline {
 namespace {
@@ -68,7 +69,7 @@ void write_summary(const std::string& dir, const TrainDetectorResult& r) {
                                   {"confusion", r.val.confusion},
                                   {"classes", class_names()},
                                   {"epochs", r.history.size()}};
-  write_text_file((std::filesystem::path(dir) / "summary.json").string(), summary.dump(2) + "\n");
+  core::write_text_atomic((std::filesystem::path(dir) / "summary.json").string(), summary.dump(2) + "\n");
 }
 
 }  // namespace

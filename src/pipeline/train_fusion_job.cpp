@@ -12,6 +12,7 @@
 #include "data/semantickitti.hpp"
 #include "mapping/detector.hpp"
 #include "pipeline/stage.hpp"
+#include "core/atomic_file.hpp"
 
 namespace roctomap::pipeline {
 namespace fs = std::filesystem;
@@ -33,7 +34,7 @@ void write_summary(const std::string& dir, const TrainFusionResult& r) {
                              {"loss", r.val->loss},
                              {"steps", r.val->steps},
                              {"confusion", r.val->confusion}};
-  write_text_file((fs::path(dir) / "summary.json").string(), summary.dump(2) + "\n");
+  core::write_text_atomic((fs::path(dir) / "summary.json").string(), summary.dump(2) + "\n");
 }
 
 }  // namespace

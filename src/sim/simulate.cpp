@@ -4,7 +4,6 @@
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
-#include <fstream>
 #include <nlohmann/json.hpp>
 #include <stdexcept>
 
@@ -62,12 +61,6 @@ void prepare_output(const std::string& out_dir, bool force) {
     }
   }
   fs::create_directories(seq);
-}
-
-void write_text(const fs::path& path, const std::string& text) {
-  std::ofstream f(path);
-  f << text;
-  if (!f) throw std::runtime_error("cannot write '" + path.string() + "'");
 }
 
 // The sensor turns (0-based, at rate_hz) whose scans are written.
@@ -233,9 +226,7 @@ SimSummary simulate_dataset(const SimConfig& cfg, const std::string& out_dir, co
   sum.mean_points_per_scan = sum.scans ? static_cast<double>(total_points) / sum.scans : 0.0;
   sum.wall_seconds = seconds_since(t_start);
   const std::string summary_path = (fs::path(out_dir) / "summary.json").string();
-  core::AtomicWrite out(summary_path);
-  write_text(out.temp(), summary_json(sum).dump(2) + "\n");
-  out.commit();
+  core::write_text_atomic(summary_path, summary_json(sum).dump(2) + "\n");
   return sum;
 }
 

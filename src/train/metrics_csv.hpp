@@ -5,17 +5,9 @@
 
 namespace roctomap {
 
-class MetricsCsv {
- public:
-  explicit MetricsCsv(std::vector<std::string> columns) : columns_(std::move(columns)) {}
-  void add(const std::vector<double>& row);
-  void write(const std::string& path) const;
-  const std::vector<std::string>& columns() const { return columns_; }
-  const std::vector<std::vector<double>>& rows() const { return rows_; }
-
- private:
-  std::vector<std::string> columns_;
-  std::vector<std::vector<double>> rows_;
-};
+// A header line of `columns`, then one line per row (%.6g). Throws
+// std::invalid_argument when a row's length differs from the columns'.
+void write_metrics_csv(const std::string& path, const std::vector<std::string>& columns,
+                       const std::vector<std::vector<double>>& rows);
 
 }  // namespace roctomap

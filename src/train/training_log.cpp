@@ -18,13 +18,6 @@ void log_resume(const char* what, const std::string& checkpoint, int64_t epoch) 
   spdlog::info("resuming {} training from {} after epoch {}", what, checkpoint, epoch);
 }
 
-void write_metrics_csv(const std::string& path, const std::vector<std::string>& columns,
-                       const std::vector<std::vector<double>>& rows) {
-  MetricsCsv csv(columns);
-  for (const auto& r : rows) csv.add(r);
-  csv.write(path);
-}
-
 void write_curves(const std::string& dir, const std::vector<CurvePlot>& plots, const std::vector<std::string>& columns,
                   const std::vector<std::vector<double>>& rows) {
   const auto column = [&](const std::string& name) {

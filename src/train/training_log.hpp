@@ -18,6 +18,7 @@
 #include "core/classes.hpp"
 #include "nn/ops.hpp"
 #include "nn/optim.hpp"
+#include "train/metrics_csv.hpp"
 #include "nn/weights_io.hpp"
 
 namespace roctomap {
@@ -36,8 +37,6 @@ struct CurvePlot {
 };
 
 // The untyped work: epochs as rows of numbers under `columns`.
-void write_metrics_csv(const std::string& path, const std::vector<std::string>& columns,
-                       const std::vector<std::vector<double>>& rows);
 void write_curves(const std::string& dir, const std::vector<CurvePlot>& plots, const std::vector<std::string>& columns,
                   const std::vector<std::vector<double>>& rows);
 
