@@ -15,8 +15,9 @@ PACKAGES=(
   libhdf5-dev
   # command line, configuration, logging
   libcli11-dev libyaml-cpp-dev nlohmann-json3-dev libspdlog-dev libfmt-dev
-  # images (maps, curves)
-  libpng-dev
+  # images (maps, curves): cairo draws and writes the PNGs; its toy text API
+  # finds fonts through fontconfig, so a font is installed explicitly
+  libcairo2-dev fonts-dejavu-core
   # tests
   googletest libgtest-dev libgmock-dev
   # fuzzing (libFuzzer) and ThreadSanitizer with OpenMP (Archer)

@@ -1,233 +1,73 @@
 #include "core/image.hpp"
 
-#include <png.h>
+#include <cairo.h>
 
 #include <algorithm>
-#include <array>
 #include <cerrno>
-#include <csetjmp>
 #include <cstdio>
-#include <cstdlib>
 #include <cstring>
+#include <fstream>
+#include <iterator>
+#include <memory>
 #include <stdexcept>
 
 #include "core/atomic_file.hpp"
+#include "core/rgb24.hpp"
 
 namespace roctomap {
 namespace {
 
-// ---- Font ---------------------------------------------------------------
-// 5x7 glyphs after the HD44780 character ROM: rows of five pixels separated
-// by spaces, '#' = ink. Capitals and digits fill the 7-row cell, lowercase
-// letters are five rows high, and g j p q y hang two rows below the cell.
-struct GlyphArt {
-  char c;
-  const char* rows;  // 7 (or 9, with descenders) rows of 5, space-separated
-};
-
-constexpr GlyphArt kFont[] = {
-    {' ', "..... ..... ..... ..... ..... ..... ....."},
-    {'A', ".###. #...# #...# ##### #...# #...# #...#"},
-    {'B', "####. #...# #...# ####. #...# #...# ####."},
-    {'C', ".###. #...# #.... #.... #.... #...# .###."},
-    {'D', "###.. #..#. #...# #...# #...# #..#. ###.."},
-    {'E', "##### #.... #.... ####. #.... #.... #####"},
-    {'F', "##### #.... #.... ####. #.... #.... #...."},
-    {'G', ".###. #...# #.... #.### #...# #...# .####"},
-    {'H', "#...# #...# #...# ##### #...# #...# #...#"},
-    {'I', ".###. ..#.. ..#.. ..#.. ..#.. ..#.. .###."},
-    {'J', "..### ...#. ...#. ...#. ...#. #..#. .##.."},
-    {'K', "#...# #..#. #.#.. ##... #.#.. #..#. #...#"},
-    {'L', "#.... #.... #.... #.... #.... #.... #####"},
-    {'M', "#...# ##.## #.#.# #.#.# #...# #...# #...#"},
-    {'N', "#...# #...# ##..# #.#.# #..## #...# #...#"},
-    {'O', ".###. #...# #...# #...# #...# #...# .###."},
-    {'P', "####. #...# #...# ####. #.... #.... #...."},
-    {'Q', ".###. #...# #...# #...# #.#.# #..#. .##.#"},
-    {'R', "####. #...# #...# ####. #.#.. #..#. #...#"},
-    {'S', ".#### #.... #.... .###. ....# ....# ####."},
-    {'T', "##### ..#.. ..#.. ..#.. ..#.. ..#.. ..#.."},
-    {'U', "#...# #...# #...# #...# #...# #...# .###."},
-    {'V', "#...# #...# #...# #...# #...# .#.#. ..#.."},
-    {'W', "#...# #...# #...# #.#.# #.#.# #.#.# .#.#."},
-    {'X', "#...# #...# .#.#. ..#.. .#.#. #...# #...#"},
-    {'Y', "#...# #...# #...# .#.#. ..#.. ..#.. ..#.."},
-    {'Z', "##### ....# ...#. ..#.. .#... #.... #####"},
-    {'a', "..... ..... .###. ....# .#### #...# .####"},
-    {'b', "#.... #.... #.##. ##..# #...# #...# ####."},
-    {'c', "..... ..... .###. #.... #.... #...# .###."},
-    {'d', "....# ....# .##.# #..## #...# #...# .####"},
-    {'e', "..... ..... .###. #...# ##### #.... .###."},
-    {'f', "..##. .#..# .#... ###.. .#... .#... .#..."},
-    {'g', "..... ..... .#### #...# #...# #...# .#### ....# .###."},
-    {'h', "#.... #.... #.##. ##..# #...# #...# #...#"},
-    {'i', "..#.. ..... .##.. ..#.. ..#.. ..#.. .###."},
-    {'j', "...#. ..... ..##. ...#. ...#. ...#. ...#. #..#. .##.."},
-    {'k', "#.... #.... #..#. #.#.. ##... #.#.. #..#."},
-    {'l', ".##.. ..#.. ..#.. ..#.. ..#.. ..#.. .###."},
-    {'m', "..... ..... ##.#. #.#.# #.#.# #...# #...#"},
-    {'n', "..... ..... #.##. ##..# #...# #...# #...#"},
-    {'o', "..... ..... .###. #...# #...# #...# .###."},
-    {'p', "..... ..... ####. #...# #...# #...# ####. #.... #...."},
-    {'q', "..... ..... .#### #...# #...# #...# .#### ....# ....#"},
-    {'r', "..... ..... #.##. ##..# #.... #.... #...."},
-    {'s', "..... ..... .###. #.... .###. ....# ####."},
-    {'t', ".#... .#... ###.. .#... .#... .#..# ..##."},
-    {'u', "..... ..... #...# #...# #...# #..## .##.#"},
-    {'v', "..... ..... #...# #...# #...# .#.#. ..#.."},
-    {'w', "..... ..... #...# #...# #.#.# #.#.# .#.#."},
-    {'x', "..... ..... #...# .#.#. ..#.. .#.#. #...#"},
-    {'y', "..... ..... #...# #...# #...# #...# .#### ....# .###."},
-    {'z', "..... ..... ##### ...#. ..#.. .#... #####"},
-    {'0', ".###. #...# #..## #.#.# ##..# #...# .###."},
-    {'1', "..#.. .##.. ..#.. ..#.. ..#.. ..#.. .###."},
-    {'2', ".###. #...# ....# ...#. ..#.. .#... #####"},
-    {'3', "##### ...#. ..#.. ...#. ....# #...# .###."},
-    {'4', "...#. ..##. .#.#. #..#. ##### ...#. ...#."},
-    {'5', "##### #.... ####. ....# ....# #...# .###."},
-    {'6', "..##. .#... #.... ####. #...# #...# .###."},
-    {'7', "##### ....# ...#. ..#.. .#... .#... .#..."},
-    {'8', ".###. #...# #...# .###. #...# #...# .###."},
-    {'9', ".###. #...# #...# .#### ....# ...#. .##.."},
-    {'.', "..... ..... ..... ..... ..... .##.. .##.."},
-    {',', "..... ..... ..... ..... .##.. ..#.. .#..."},
-    {'-', "..... ..... ..... ##### ..... ..... ....."},
-    {'+', "..... ..#.. ..#.. ##### ..#.. ..#.. ....."},
-    {':', "..... .##.. .##.. ..... .##.. .##.. ....."},
-    {'/', "..... ....# ...#. ..#.. .#... #.... ....."},
-    {'%', "##... ##..# ...#. ..#.. .#... #..## ...##"},
-    {'(', "...#. ..#.. .#... .#... .#... ..#.. ...#."},
-    {')', ".#... ..#.. ...#. ...#. ...#. ..#.. .#..."},
-    {'_', "..... ..... ..... ..... ..... ..... #####"},
-    {'=', "..... ..... ##### ..... ##### ..... ....."},
-    {'[', ".###. .#... .#... .#... .#... .#... .###."},
-    {']', ".###. ...#. ...#. ...#. ...#. ...#. .###."},
-    {'<', "...#. ..#.. .#... #.... .#... ..#.. ...#."},
-    {'>', ".#... ..#.. ...#. ....# ...#. ..#.. .#..."},
-    {'#', ".#.#. .#.#. ##### .#.#. ##### .#.#. .#.#."},
-    {'\'', "..#.. ..#.. .#... ..... ..... ..... ....."},
-    {'?', ".###. #...# ....# ...#. ..#.. ..... ..#.."},
-    {'!', "..#.. ..#.. ..#.. ..#.. ..#.. ..... ..#.."},
-    {'*', "..... ..#.. #.#.# .###. #.#.# ..#.. ....."},
-};
-
-constexpr int kGlyphW = 5, kGlyphH = 7, kDescent = 2, kAdvance = 6;
-
-// One bit mask per row (bit 4 = leftmost column), cell rows then descender rows.
-using Glyph = std::array<uint8_t, kGlyphH + kDescent>;
-
-const Glyph& glyph_for(char c) {
-  static const std::array<Glyph, 128> table = [] {
-    std::array<Glyph, 128> t{};
-    std::array<bool, 128> known{};
-    for (const GlyphArt& g : kFont) {
-      Glyph rows{};
-      const int n_rows = static_cast<int>((std::strlen(g.rows) + 1) / (kGlyphW + 1));
-      for (int r = 0; r < n_rows && r < kGlyphH + kDescent; ++r)
-        for (int col = 0; col < kGlyphW; ++col)
-          if (g.rows[r * (kGlyphW + 1) + col] == '#') rows[r] |= static_cast<uint8_t>(1u << (kGlyphW - 1 - col));
-      t[static_cast<unsigned char>(g.c)] = rows;
-      known[static_cast<unsigned char>(g.c)] = true;
-    }
-    for (size_t i = 0; i < t.size(); ++i)
-      if (!known[i]) t[i] = t['?'];
-    return t;
-  }();
-  const auto code = static_cast<unsigned char>(c);
-  return table[code < 128 ? code : '?'];
-}
-
-// ---- PNG ----------------------------------------------------------------
-// The libpng calls live in plain functions that hold no object with a
-// destructor, so the longjmp out of an error lands safely in setjmp; the
-// error text goes to a caller's buffer and the caller throws.
-constexpr size_t kErrLen = 256;
-constexpr png_uint_32 kMaxSide = 1u << 15;
+constexpr uint32_t kMaxSide = 32767;  // cairo's image surface limit
 constexpr uint64_t kMaxPixels = uint64_t{1} << 26;
+constexpr unsigned char kSignature[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
 
-[[noreturn]] void png_on_error(png_structp png, png_const_charp msg) {
-  auto* err = static_cast<char*>(png_get_error_ptr(png));
-  std::snprintf(err, kErrLen, "libpng: %s", msg);
-  png_longjmp(png, 1);
+struct SurfaceDeleter {
+  void operator()(cairo_surface_t* s) const { cairo_surface_destroy(s); }
+};
+using Surface = std::unique_ptr<cairo_surface_t, SurfaceDeleter>;
+
+struct Writer {
+  std::FILE* f;
+};
+
+cairo_status_t write_chunk(void* closure, const unsigned char* data, unsigned int length) {
+  auto* w = static_cast<Writer*>(closure);
+  return std::fwrite(data, 1, length, w->f) == length ? CAIRO_STATUS_SUCCESS : CAIRO_STATUS_WRITE_ERROR;
 }
 
-void png_on_warning(png_structp, png_const_charp) {}
+struct Reader {
+  const std::string* bytes;
+  size_t pos = 0;
+  bool ran_out = false;
+};
 
-// rows: height pointers to width * 3 bytes. Returns false with err filled in.
-bool png_write_rgb(std::FILE* f, png_uint_32 width, png_uint_32 height, png_bytepp rows, char* err) {
-  png_structp png = png_create_write_struct(PNG_LIBPNG_VER_STRING, err, png_on_error, png_on_warning);
-  if (png == nullptr) return std::snprintf(err, kErrLen, "out of memory"), false;
-  png_infop info = png_create_info_struct(png);
-  if (info == nullptr) {
-    png_destroy_write_struct(&png, nullptr);
-    return std::snprintf(err, kErrLen, "out of memory"), false;
+cairo_status_t read_chunk(void* closure, unsigned char* data, unsigned int length) {
+  auto* r = static_cast<Reader*>(closure);
+  if (r->bytes->size() - r->pos < length) {
+    r->ran_out = true;
+    return CAIRO_STATUS_READ_ERROR;
   }
-  if (setjmp(png_jmpbuf(png))) {
-    png_destroy_write_struct(&png, &info);
-    return false;
-  }
-  png_init_io(png, f);
-  png_set_IHDR(png, info, width, height, 8, PNG_COLOR_TYPE_RGB, PNG_INTERLACE_NONE, PNG_COMPRESSION_TYPE_DEFAULT,
-               PNG_FILTER_TYPE_DEFAULT);
-  png_write_info(png, info);
-  png_write_image(png, rows);
-  png_write_end(png, nullptr);
-  png_destroy_write_struct(&png, &info);
-  return true;
+  std::memcpy(data, r->bytes->data() + r->pos, length);
+  r->pos += length;
+  return CAIRO_STATUS_SUCCESS;
 }
 
-// The 8-byte signature has been read and checked. On success out holds
-// height * width * 3 bytes of RGB. Returns false with err filled in.
-bool png_read_rgb(std::FILE* f, png_uint_32* width, png_uint_32* height, std::vector<png_byte>* out,
-                  std::vector<png_bytep>* rows, char* err) {
-  png_structp png = png_create_read_struct(PNG_LIBPNG_VER_STRING, err, png_on_error, png_on_warning);
-  if (png == nullptr) return std::snprintf(err, kErrLen, "out of memory"), false;
-  png_infop info = png_create_info_struct(png);
-  if (info == nullptr) {
-    png_destroy_read_struct(&png, nullptr, nullptr);
-    return std::snprintf(err, kErrLen, "out of memory"), false;
-  }
-  if (setjmp(png_jmpbuf(png))) {
-    png_destroy_read_struct(&png, &info, nullptr);
-    return false;
-  }
-  png_init_io(png, f);
-  png_set_sig_bytes(png, 8);
-  png_set_user_limits(png, kMaxSide, kMaxSide);
-  png_read_info(png, info);
-  int depth = 0, color = 0;
-  png_get_IHDR(png, info, width, height, &depth, &color, nullptr, nullptr, nullptr);
-  // Normalize every colour type to 8-bit RGB.
-  if (color == PNG_COLOR_TYPE_PALETTE) png_set_palette_to_rgb(png);
-  if (color == PNG_COLOR_TYPE_GRAY && depth < 8) png_set_expand_gray_1_2_4_to_8(png);
-  if (color == PNG_COLOR_TYPE_GRAY || color == PNG_COLOR_TYPE_GRAY_ALPHA) png_set_gray_to_rgb(png);
-  if (depth == 16) png_set_strip_16(png);
-  if (png_get_valid(png, info, PNG_INFO_tRNS)) png_set_tRNS_to_alpha(png);
-  png_set_strip_alpha(png);
-  png_set_interlace_handling(png);
-  png_read_update_info(png, info);
-  if (png_get_rowbytes(png, info) != static_cast<size_t>(*width) * 3) {
-    std::snprintf(err, kErrLen, "unsupported pixel format (colour type %d, depth %d)", color, depth);
-    png_destroy_read_struct(&png, &info, nullptr);
-    return false;
-  }
-  if (static_cast<uint64_t>(*width) * *height > kMaxPixels) {
-    std::snprintf(err, kErrLen, "image of %ux%u pixels is too large", *width, *height);
-    png_destroy_read_struct(&png, &info, nullptr);
-    return false;
-  }
-  out->resize(static_cast<size_t>(*width) * *height * 3);
-  rows->resize(*height);
-  for (png_uint_32 y = 0; y < *height; ++y) (*rows)[y] = out->data() + static_cast<size_t>(y) * *width * 3;
-  png_read_image(png, rows->data());
-  png_read_end(png, nullptr);
-  png_destroy_read_struct(&png, &info, nullptr);
-  return true;
+uint32_t big_endian_u32(const std::string& b, size_t at) {
+  uint32_t v = 0;
+  for (size_t i = 0; i < 4; ++i) v = v << 8 | static_cast<unsigned char>(b[at + i]);
+  return v;
+}
+
+// Premultiplied ARGB32 -> Rgb, alpha dropped; RGB24's top byte is undefined.
+Rgb unpack(uint32_t w, bool with_alpha) {
+  const uint32_t a = with_alpha ? w >> 24 : 255;
+  auto un = [a](uint32_t c) {
+    return static_cast<uint8_t>(a == 255 ? c : a == 0 ? 0 : std::min<uint32_t>(255, (c * 255 + a / 2) / a));
+  };
+  return {un(w >> 16 & 0xFF), un(w >> 8 & 0xFF), un(w & 0xFF)};
 }
 
 }  // namespace
-
-// ---- Raster -------------------------------------------------------------
 
 Image::Image(int width, int height, Rgb fill) : width_(width), height_(height) {
   if (width < 0 || height < 0)
@@ -242,108 +82,84 @@ Rgb Image::get(int x, int y) const {
   return pixels_[static_cast<size_t>(y) * width_ + x];
 }
 
-void fill_rect(Image& img, int x, int y, int w, int h, Rgb c) {
-  const int x0 = std::max(x, 0), y0 = std::max(y, 0);
-  const int x1 = std::min(x + w, img.width()), y1 = std::min(y + h, img.height());
-  for (int yy = y0; yy < y1; ++yy)
-    for (int xx = x0; xx < x1; ++xx) img.set(xx, yy, c);
-}
-
-void draw_rect(Image& img, int x, int y, int w, int h, Rgb c, int thickness) {
-  const int t = std::max(1, std::min({thickness, (w + 1) / 2, (h + 1) / 2}));
-  if (w <= 0 || h <= 0) return;
-  fill_rect(img, x, y, w, t, c);
-  fill_rect(img, x, y + h - t, w, t, c);
-  fill_rect(img, x, y, t, h, c);
-  fill_rect(img, x + w - t, y, t, h, c);
-}
-
-void draw_line(Image& img, int x0, int y0, int x1, int y1, Rgb c, int thickness) {
-  const int t = std::max(1, thickness);
-  const int lo = -(t - 1) / 2;  // the stamp covers [lo, lo + t) around each point
-  const int dx = std::abs(x1 - x0), sx = x0 < x1 ? 1 : -1;
-  const int dy = -std::abs(y1 - y0), sy = y0 < y1 ? 1 : -1;
-  int e = dx + dy;
-  for (;;) {
-    if (t == 1)
-      img.set(x0, y0, c);
-    else
-      fill_rect(img, x0 + lo, y0 + lo, t, t, c);
-    if (x0 == x1 && y0 == y1) break;
-    const int e2 = 2 * e;
-    if (e2 >= dy) e += dy, x0 += sx;
-    if (e2 <= dx) e += dx, y0 += sy;
+void rgb24::copy_to(const Image& img, unsigned char* data, int stride) {
+  const Rgb* src = img.pixels().data();
+  for (int y = 0; y < img.height(); ++y) {
+    auto* row = reinterpret_cast<uint32_t*>(data + static_cast<size_t>(y) * stride);
+    for (int x = 0; x < img.width(); ++x) row[x] = pack(*src++);
   }
 }
 
-void draw_text(Image& img, int x, int y, const std::string& text, Rgb c, int scale) {
-  const int s = std::max(1, scale);
-  for (size_t i = 0; i < text.size(); ++i) {
-    const Glyph& g = glyph_for(text[i]);
-    const int gx = x + static_cast<int>(i) * kAdvance * s;
-    for (int r = 0; r < kGlyphH + kDescent; ++r)
-      for (int col = 0; col < kGlyphW; ++col)
-        if (g[r] & (1u << (kGlyphW - 1 - col))) fill_rect(img, gx + col * s, y + r * s, s, s, c);
+void rgb24::copy_from(const unsigned char* data, int stride, bool with_alpha, Image& img) {
+  for (int y = 0; y < img.height(); ++y) {
+    const auto* row = reinterpret_cast<const uint32_t*>(data + static_cast<size_t>(y) * stride);
+    for (int x = 0; x < img.width(); ++x) img.set(x, y, unpack(row[x], with_alpha));
   }
-}
-
-int text_width(const std::string& text, int scale) {
-  if (text.empty()) return 0;
-  return (static_cast<int>(text.size()) * kAdvance - (kAdvance - kGlyphW)) * std::max(1, scale);
 }
 
 // ---- PNG files ----------------------------------------------------------
 
 void write_png(const Image& img, const std::string& path) {
-  static_assert(sizeof(Rgb) == 3, "Image rows are handed to libpng as packed RGB bytes");
   if (img.width() == 0 || img.height() == 0)
     throw std::runtime_error("cannot write '" + path + "': empty image " + std::to_string(img.width()) + "x" +
                              std::to_string(img.height()));
+  Surface s(cairo_image_surface_create(CAIRO_FORMAT_RGB24, img.width(), img.height()));
+  if (cairo_surface_status(s.get()) != CAIRO_STATUS_SUCCESS)
+    throw std::runtime_error("cannot write '" + path + "': " + std::to_string(img.width()) + "x" +
+                             std::to_string(img.height()) + " image: " +
+                             cairo_status_to_string(cairo_surface_status(s.get())));
+  cairo_surface_flush(s.get());
+  rgb24::copy_to(img, cairo_image_surface_get_data(s.get()), cairo_image_surface_get_stride(s.get()));
+  cairo_surface_mark_dirty(s.get());
   core::AtomicWrite out(path);  // removes the temp file unless committed
   std::FILE* f = std::fopen(out.temp().c_str(), "wb");
   if (f == nullptr)
     throw std::runtime_error("cannot write '" + path + "': cannot create '" + out.temp() + "': " +
                              std::strerror(errno));
-  // libpng takes non-const row pointers but only reads them when writing.
-  const auto* bytes = reinterpret_cast<const png_byte*>(img.pixels().data());
-  std::vector<png_bytep> rows(img.height());
-  for (int y = 0; y < img.height(); ++y)
-    rows[y] = const_cast<png_bytep>(bytes + static_cast<size_t>(y) * img.width() * 3);
-  char err[kErrLen] = "";
-  const bool ok = png_write_rgb(f, img.width(), img.height(), rows.data(), err);
-  bool io_ok = std::fflush(f) == 0 && std::ferror(f) == 0;
+  Writer w{f};
+  const cairo_status_t st = cairo_surface_write_to_png_stream(s.get(), write_chunk, &w);
   int io_errno = errno;
+  bool io_ok = std::fflush(f) == 0 && std::ferror(f) == 0;
+  if (!io_ok) io_errno = errno;
   if (std::fclose(f) != 0 && io_ok) io_ok = false, io_errno = errno;
-  if (!ok) throw std::runtime_error("cannot write '" + path + "': " + err);
-  if (!io_ok) throw std::runtime_error("cannot write '" + path + "': " + std::strerror(io_errno));
+  if (st == CAIRO_STATUS_WRITE_ERROR || !io_ok)
+    throw std::runtime_error("cannot write '" + path + "': " + std::strerror(io_errno));
+  if (st != CAIRO_STATUS_SUCCESS) throw std::runtime_error("cannot write '" + path + "': cairo: " +
+                                                           cairo_status_to_string(st));
   out.commit();
 }
 
 Image read_png(const std::string& path) {
-  std::FILE* f = std::fopen(path.c_str(), "rb");
-  if (f == nullptr) throw std::runtime_error("cannot read '" + path + "': " + std::strerror(errno));
-  png_byte sig[8] = {};
-  const size_t got = std::fread(sig, 1, sizeof sig, f);
-  if (got != sizeof sig || png_sig_cmp(sig, 0, sizeof sig) != 0) {
-    std::fclose(f);
+  std::ifstream f(path, std::ios::binary);
+  if (!f) throw std::runtime_error("cannot read '" + path + "': " + std::strerror(errno));
+  const std::string bytes{std::istreambuf_iterator<char>(f), {}};
+  if (f.bad()) throw std::runtime_error("cannot read '" + path + "': read error");
+  if (bytes.size() < sizeof kSignature || std::memcmp(bytes.data(), kSignature, sizeof kSignature) != 0)
     throw std::runtime_error("cannot read '" + path + "': not a PNG file");
-  }
-  png_uint_32 width = 0, height = 0;
-  std::vector<png_byte> data;
-  std::vector<png_bytep> rows;
-  char err[kErrLen] = "";
-  const bool ok = png_read_rgb(f, &width, &height, &data, &rows, err);
-  const bool truncated = std::feof(f) != 0;
-  std::fclose(f);
-  if (!ok)
-    throw std::runtime_error("cannot read '" + path + "': " + (truncated ? "truncated" : "damaged") + " PNG file (" +
-                             err + ")");
-  Image img(static_cast<int>(width), static_cast<int>(height));
-  for (png_uint_32 y = 0; y < height; ++y)
-    for (png_uint_32 x = 0; x < width; ++x) {
-      const png_byte* p = rows[y] + 3 * x;
-      img.set(static_cast<int>(x), static_cast<int>(y), Rgb{p[0], p[1], p[2]});
-    }
+  // The first chunk must be IHDR; its size is checked before cairo allocates.
+  if (bytes.size() < 24) throw std::runtime_error("cannot read '" + path + "': truncated PNG file (no header)");
+  if (bytes.compare(12, 4, "IHDR") != 0)
+    throw std::runtime_error("cannot read '" + path + "': damaged PNG file (the first chunk is not IHDR)");
+  const uint32_t width = big_endian_u32(bytes, 16), height = big_endian_u32(bytes, 20);
+  if (width == 0 || height == 0 || width > kMaxSide || height > kMaxSide || uint64_t{width} * height > kMaxPixels)
+    throw std::runtime_error("cannot read '" + path + "': PNG image of " + std::to_string(width) + "x" +
+                             std::to_string(height) + " pixels is empty or too large");
+
+  Reader r{&bytes};
+  Surface s(cairo_image_surface_create_from_png_stream(read_chunk, &r));
+  const cairo_status_t st = cairo_surface_status(s.get());
+  if (st != CAIRO_STATUS_SUCCESS)
+    throw std::runtime_error("cannot read '" + path + "': " + (r.ran_out ? "truncated" : "damaged") +
+                             " PNG file (cairo: " + cairo_status_to_string(st) + ")");
+  const cairo_format_t format = cairo_image_surface_get_format(s.get());
+  if (format != CAIRO_FORMAT_ARGB32 && format != CAIRO_FORMAT_RGB24)
+    throw std::runtime_error("cannot read '" + path + "': unsupported pixel format (cairo format " +
+                             std::to_string(static_cast<int>(format)) + ")");
+  cairo_surface_flush(s.get());
+  const int w = cairo_image_surface_get_width(s.get()), h = cairo_image_surface_get_height(s.get());
+  Image img(w, h);
+  rgb24::copy_from(cairo_image_surface_get_data(s.get()), cairo_image_surface_get_stride(s.get()),
+                   format == CAIRO_FORMAT_ARGB32, img);
   return img;
 }
 

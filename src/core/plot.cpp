@@ -7,6 +7,8 @@
 #include <limits>
 #include <stdexcept>
 
+#include "core/canvas.hpp"
+
 namespace roctomap {
 namespace {
 
@@ -17,8 +19,10 @@ constexpr Rgb kLegendEdge{160, 160, 160};
 
 constexpr int kPad = 10;        // outer margin, pixels
 constexpr int kTickLen = 4;
-constexpr int kLineWidth = 2;
+constexpr double kLineWidth = 2;
+constexpr double kMarkerRadius = 3;
 constexpr int kMarkerEvery = 8;  // markers only while points are >= this many pixels apart on average
+constexpr double kTextSize = 11, kLabelSize = 12, kTitleSize = 16;  // em, pixels
 
 struct Range {
   double lo, hi;
@@ -38,8 +42,11 @@ struct Frame {
 
 using Polyline = std::vector<std::pair<double, double>>;  // (x, y) in pixels
 
-double px_x(const Frame& f, double ax) { return f.x0 + (ax - f.xr.lo) / (f.xr.hi - f.xr.lo) * (f.x1 - f.x0); }
-double px_y(const Frame& f, double ay) { return f.y1 - (ay - f.yr.lo) / (f.yr.hi - f.yr.lo) * (f.y1 - f.y0); }
+// Axis units -> pixel coordinates: the range's ends at the centres of the frame's edge pixels.
+double px_x(const Frame& f, double ax) { return f.x0 + 0.5 + (ax - f.xr.lo) / (f.xr.hi - f.xr.lo) * (f.x1 - f.x0); }
+double px_y(const Frame& f, double ay) { return f.y1 + 0.5 - (ay - f.yr.lo) / (f.yr.hi - f.yr.lo) * (f.y1 - f.y0); }
+// The centre of the pixel column / row nearest to a coordinate: where a crisp 1-pixel line goes.
+double crisp(double v) { return std::floor(v) + 0.5; }
 
 // ---- Numbers and ticks ---------------------------------------------------
 
@@ -154,7 +161,7 @@ bool clip_segment(const Frame& f, double& xa, double& ya, double& xb, double& yb
   const double dx = xb - xa, dy = yb - ya;
   double t0 = 0, t1 = 1;
   const double p[4] = {-dx, dx, -dy, dy};
-  const double q[4] = {xa - f.x0, f.x1 - xa, ya - f.y0, f.y1 - ya};
+  const double q[4] = {xa - f.x0, f.x1 + 1 - xa, ya - f.y0, f.y1 + 1 - ya};
   for (int i = 0; i < 4; ++i) {
     if (p[i] == 0) {
       if (q[i] < 0) return false;
@@ -171,23 +178,6 @@ bool clip_segment(const Frame& f, double& xa, double& ya, double& xb, double& yb
   return true;
 }
 
-void draw_marker(Image& img, int cx, int cy, Rgb c) {
-  for (int dy = -2; dy <= 2; ++dy)
-    for (int dx = -2; dx <= 2; ++dx)
-      if (dx * dx + dy * dy <= 6) img.set(cx + dx, cy + dy, c);  // a 5-pixel disc
-}
-
-// Text turned 90 degrees counter-clockwise (reads bottom to top); (x, y) is
-// the top-left of the turned text's box.
-void draw_text_up(Image& img, int x, int y, const std::string& text, Rgb c) {
-  const int w = text_width(text), h = text_height() + text_descent();
-  Image flat(w, h, kWhite);
-  draw_text(flat, 0, 0, text, kInk);
-  for (int ty = 0; ty < h; ++ty)
-    for (int tx = 0; tx < w; ++tx)
-      if (flat.get(tx, ty) == kInk) img.set(x + ty, y + w - 1 - tx, c);
-}
-
 // A series in pixel coordinates: its valid points, in order.
 Polyline to_pixels(const Frame& f, const Series& s, bool log_x) {
   Polyline pts;
@@ -197,18 +187,29 @@ Polyline to_pixels(const Frame& f, const Series& s, bool log_x) {
   return pts;
 }
 
-// Consecutive valid points are joined, so NaN gaps are bridged.
-void draw_series(Image& img, const Frame& f, const Polyline& pts, Rgb c) {
+bool inside(const Frame& f, double x, double y) { return x >= f.x0 && x <= f.x1 + 1 && y >= f.y0 && y <= f.y1 + 1; }
+
+// Consecutive valid points are joined, so NaN gaps are bridged. Segments are
+// clipped to the plot area first (cairo's fixed-point coordinates overflow far
+// outside the image); the clipped pieces that touch are drawn as one line.
+void draw_series(Canvas& cv, const Frame& f, const Polyline& pts, Rgb c) {
+  cv.clip(f.x0 + 1, f.y0 + 1, f.x1 - f.x0 - 1, f.y1 - f.y0 - 1);
+  Polyline run;
   for (size_t i = 1; i < pts.size(); ++i) {
     double xa = pts[i - 1].first, ya = pts[i - 1].second, xb = pts[i].first, yb = pts[i].second;
-    if (clip_segment(f, xa, ya, xb, yb))
-      draw_line(img, static_cast<int>(std::lround(xa)), static_cast<int>(std::lround(ya)),
-                static_cast<int>(std::lround(xb)), static_cast<int>(std::lround(yb)), c, kLineWidth);
+    if (!clip_segment(f, xa, ya, xb, yb)) continue;
+    if (!run.empty() && (run.back().first != xa || run.back().second != ya)) {
+      cv.polyline(run, c, kLineWidth);
+      run.clear();
+    }
+    if (run.empty()) run.emplace_back(xa, ya);
+    run.emplace_back(xb, yb);
   }
-  if (pts.empty() || static_cast<int>(pts.size()) * kMarkerEvery > f.x1 - f.x0 + 1) return;
-  for (const auto& [x, y] : pts)
-    if (x >= f.x0 && x <= f.x1 && y >= f.y0 && y <= f.y1)
-      draw_marker(img, static_cast<int>(std::lround(x)), static_cast<int>(std::lround(y)), c);
+  cv.polyline(run, c, kLineWidth);
+  if (pts.size() == 1 || (!pts.empty() && static_cast<int>(pts.size()) * kMarkerEvery <= f.x1 - f.x0 + 1))
+    for (const auto& [x, y] : pts)
+      if (inside(f, x, y)) cv.disc(x, y, kMarkerRadius, c);
+  cv.reset_clip();
 }
 
 // Points along the drawn curves, every few pixels: what a legend would hide.
@@ -229,14 +230,17 @@ Polyline curve_samples(const Frame& f, const std::vector<Polyline>& curves) {
 
 // The legend box in the corner of the plot area that covers the fewest
 // curve samples (ties: top-right, top-left, bottom-right, bottom-left).
-void draw_legend(Image& img, const Frame& f, const std::vector<Series>& series, const std::vector<Polyline>& curves) {
-  constexpr int kInner = 6, kRow = 12, kSwatch = 18, kInset = 8;
+void draw_legend(Canvas& cv, const Frame& f, const std::vector<Series>& series, const std::vector<Polyline>& curves) {
+  constexpr int kInner = 6, kSwatch = 18, kInset = 8;
+  const TextSize font = cv.measure("", kTextSize);
+  const int row = static_cast<int>(std::ceil(font.ascent + font.descent)) + 1;
   int names = 0, name_w = 0;
   for (const Series& s : series)
-    if (!s.name.empty()) ++names, name_w = std::max(name_w, text_width(s.name));
+    if (!s.name.empty())
+      ++names, name_w = std::max(name_w, static_cast<int>(std::ceil(cv.measure(s.name, kTextSize).width)));
   if (names == 0) return;
   const int w = kInner + kSwatch + 6 + name_w + kInner;
-  const int h = 2 * kInner + names * kRow - (kRow - text_height());
+  const int h = 2 * kInner + names * row - 1;
   const int left = f.x0 + kInset, right = f.x1 - kInset - w + 1;
   const int top = f.y0 + kInset, bottom = f.y1 - kInset - h + 1;
   const std::pair<int, int> corners[] = {{right, top}, {left, top}, {right, bottom}, {left, bottom}};
@@ -251,18 +255,103 @@ void draw_legend(Image& img, const Frame& f, const std::vector<Series>& series, 
     if (hidden < best) best = hidden, bx = cx, by = cy;
   }
 
-  fill_rect(img, bx, by, w, h, kWhite);
-  draw_rect(img, bx, by, w, h, kLegendEdge);
-  int row = 0;
+  cv.fill_rect(bx, by, w, h, kWhite);
+  cv.stroke_rect(bx, by, w, h, kLegendEdge);
+  int r = 0;
   for (const Series& s : series) {
     if (s.name.empty()) continue;
-    const int ty = by + kInner + row * kRow;
-    const int mid = ty + text_height() / 2;
-    draw_line(img, bx + kInner, mid, bx + kInner + kSwatch - 1, mid, s.color, kLineWidth);
-    draw_marker(img, bx + kInner + kSwatch / 2, mid, s.color);
-    draw_text(img, bx + kInner + kSwatch + 6, ty, s.name, kInk);
-    ++row;
+    const double ty = by + kInner + r * row, mid = ty + (font.ascent + font.descent) / 2;
+    cv.line(bx + kInner, mid, bx + kInner + kSwatch, mid, s.color, kLineWidth);
+    cv.disc(bx + kInner + kSwatch / 2.0, mid, kMarkerRadius, s.color);
+    cv.text(bx + kInner + kSwatch + 6, ty + font.ascent, s.name, kInk, kTextSize);
+    ++r;
   }
+}
+
+// Everything but the data bounds: layout from the text sizes, then grid,
+// curves, axes, labels and legend.
+void draw_plot(Image& img, const std::vector<Series>& series, const PlotOptions& options, Frame f) {
+  Canvas cv(img);
+  const bool log_x = options.log_x;
+  const std::vector<Tick> xt = log_x ? log_ticks(f.xr) : linear_ticks(f.xr);
+  const std::vector<Tick> yt = linear_ticks(f.yr);
+
+  // Layout: margins sized to the text around the plot area.
+  const TextSize tick = cv.measure("", kTextSize), label = cv.measure("", kLabelSize);
+  const TextSize title = cv.measure("", kTitleSize, Weight::kBold);
+  const double tick_h = tick.ascent + tick.descent, label_h = label.ascent + label.descent;
+  const double cap = 0.73 * kTextSize;  // DejaVu Sans' cap and digit height
+  double ytick_w = 0;
+  for (const Tick& t : yt) ytick_w = std::max(ytick_w, cv.measure(t.label, kTextSize).width);
+  const double last_xtick_w = xt.empty() ? 0 : cv.measure(xt.back().label, kTextSize).width;
+  const double top = options.title.empty() ? kPad + 4 : kPad + title.ascent + title.descent + kPad / 2.0;
+  const double left = kPad + (options.y_label.empty() ? 0 : label_h + 6) + ytick_w + 4 + kTickLen;
+  const double bottom = kTickLen + 3 + tick_h + (options.x_label.empty() ? 0 : 4 + label_h) + kPad;
+  const double right = std::max(kPad + 6.0, last_xtick_w / 2 + 4);
+  f.x0 = static_cast<int>(std::ceil(left)), f.y0 = static_cast<int>(std::ceil(top));
+  f.x1 = options.width - 1 - static_cast<int>(std::ceil(right));
+  f.y1 = options.height - 1 - static_cast<int>(std::ceil(bottom));
+  if (f.x1 - f.x0 < 20 || f.y1 - f.y0 < 20)
+    throw std::invalid_argument("line_plot: " + std::to_string(options.width) + "x" + std::to_string(options.height) +
+                                " is too small for the axes");
+
+  // Grid
+  for (const Tick& t : xt) {
+    const double x = crisp(px_x(f, t.value));
+    if (x > f.x0 + 1 && x < f.x1) cv.line(x, f.y0 + 1, x, f.y1, kGrid);
+  }
+  for (const Tick& t : yt) {
+    const double y = crisp(px_y(f, t.value));
+    if (y > f.y0 + 1 && y < f.y1) cv.line(f.x0 + 1, y, f.x1, y, kGrid);
+  }
+
+  // Curves
+  std::vector<Polyline> curves;
+  for (const Series& s : series) {
+    curves.push_back(to_pixels(f, s, log_x));
+    draw_series(cv, f, curves.back(), s.color);
+  }
+
+  // Axes: frame, ticks, tick labels (a label that would touch the previous one is left out)
+  cv.stroke_rect(f.x0, f.y0, f.x1 - f.x0 + 1, f.y1 - f.y0 + 1, kInk);
+  double last_right = -std::numeric_limits<double>::infinity();
+  for (const Tick& t : xt) {
+    const double x = crisp(px_x(f, t.value));
+    cv.line(x, f.y1 + 1, x, f.y1 + 1 + kTickLen, kInk);
+    const double w = cv.measure(t.label, kTextSize).width, lx = x - w / 2;
+    if (lx < last_right + 6) continue;
+    cv.text(lx, f.y1 + 1 + kTickLen + 3 + tick.ascent, t.label, kInk, kTextSize);
+    last_right = lx + w;
+  }
+  double last_top = std::numeric_limits<double>::infinity();
+  for (const Tick& t : yt) {
+    const double y = crisp(px_y(f, t.value));
+    cv.line(f.x0 - kTickLen, y, f.x0, y, kInk);
+    const double baseline = y + cap / 2;
+    if (baseline + 3 > last_top) continue;
+    cv.text(f.x0 - kTickLen - 4 - cv.measure(t.label, kTextSize).width, baseline, t.label, kInk, kTextSize);
+    last_top = baseline - cap;
+  }
+
+  // Title and axis labels
+  if (!options.title.empty()) {
+    const double w = cv.measure(options.title, kTitleSize, Weight::kBold).width;
+    cv.text(std::max<double>(kPad, (options.width - w) / 2), kPad + title.ascent, options.title, kInk, kTitleSize,
+            Weight::kBold);
+  }
+  if (!options.x_label.empty()) {
+    const double w = cv.measure(options.x_label, kLabelSize).width;
+    cv.text(std::max<double>(kPad, (f.x0 + f.x1 + 1 - w) / 2), options.height - kPad - label.descent,
+            options.x_label, kInk, kLabelSize);
+  }
+  if (!options.y_label.empty()) {
+    const double w = cv.measure(options.y_label, kLabelSize).width;
+    cv.text_up(kPad + label.ascent, std::min<double>(f.y1, (f.y0 + f.y1 + 1 + w) / 2), options.y_label, kInk,
+               kLabelSize);
+  }
+
+  draw_legend(cv, f, series, curves);
+  cv.finish();
 }
 
 }  // namespace
@@ -274,7 +363,7 @@ Image line_plot(const std::vector<Series>& series, const PlotOptions& options) {
       throw std::invalid_argument("line_plot: series '" + s.name + "' has " + std::to_string(s.x.size()) +
                                   " x values and " + std::to_string(s.y.size()) + " y values");
 
-  // Data bounds in axis units, then the axis ranges and their ticks.
+  // Data bounds in axis units, then the axis ranges.
   constexpr double inf = std::numeric_limits<double>::infinity();
   double xlo = inf, xhi = -inf, ylo = inf, yhi = -inf;
   for (const Series& s : series)
@@ -287,78 +376,11 @@ Image line_plot(const std::vector<Series>& series, const PlotOptions& options) {
   Frame f{};
   f.xr = axis_range(xlo, xhi, std::nullopt, std::nullopt, log_x, 0.03);
   f.yr = axis_range(ylo, yhi, finite_or_none(options.y_min), finite_or_none(options.y_max), false, 0.05);
-  const std::vector<Tick> xt = log_x ? log_ticks(f.xr) : linear_ticks(f.xr);
-  const std::vector<Tick> yt = linear_ticks(f.yr);
-
-  // Layout: margins sized to the text around the plot area.
-  const int th = text_height();
-  int ytick_w = 0;
-  for (const Tick& t : yt) ytick_w = std::max(ytick_w, text_width(t.label));
-  const int last_xtick_w = xt.empty() ? 0 : text_width(xt.back().label);
-  const int top = options.title.empty() ? kPad + 4 : kPad + text_height(2) + kPad;
-  const int left = kPad + (options.y_label.empty() ? 0 : th + 8) + ytick_w + 4 + kTickLen;
-  const int bottom = kTickLen + 4 + th + (options.x_label.empty() ? 0 : 8 + th) + kPad;
-  const int right = std::max(kPad + 6, last_xtick_w / 2 + 4);
-  f.x0 = left, f.y0 = top, f.x1 = options.width - 1 - right, f.y1 = options.height - 1 - bottom;
-  if (f.x1 - f.x0 < 20 || f.y1 - f.y0 < 20)
+  if (options.width < 1 || options.height < 1)
     throw std::invalid_argument("line_plot: " + std::to_string(options.width) + "x" + std::to_string(options.height) +
                                 " is too small for the axes");
-
   Image img(options.width, options.height, kWhite);
-
-  // Grid
-  for (const Tick& t : xt) {
-    const int x = static_cast<int>(std::lround(px_x(f, t.value)));
-    if (x > f.x0 && x < f.x1) draw_line(img, x, f.y0 + 1, x, f.y1 - 1, kGrid);
-  }
-  for (const Tick& t : yt) {
-    const int y = static_cast<int>(std::lround(px_y(f, t.value)));
-    if (y > f.y0 && y < f.y1) draw_line(img, f.x0 + 1, y, f.x1 - 1, y, kGrid);
-  }
-
-  // Curves
-  std::vector<Polyline> curves;
-  for (const Series& s : series) {
-    curves.push_back(to_pixels(f, s, log_x));
-    draw_series(img, f, curves.back(), s.color);
-  }
-
-  // Axes: frame, ticks, tick labels (a label that would touch the previous one is left out)
-  draw_rect(img, f.x0, f.y0, f.x1 - f.x0 + 1, f.y1 - f.y0 + 1, kInk);
-  int last_right = std::numeric_limits<int>::min();
-  for (const Tick& t : xt) {
-    const int x = static_cast<int>(std::lround(px_x(f, t.value)));
-    draw_line(img, x, f.y1 + 1, x, f.y1 + kTickLen, kInk);
-    const int w = text_width(t.label), lx = x - w / 2;
-    if (lx < last_right + 6) continue;
-    draw_text(img, lx, f.y1 + kTickLen + 4, t.label, kInk);
-    last_right = lx + w;
-  }
-  int last_top = std::numeric_limits<int>::max();
-  for (const Tick& t : yt) {
-    const int y = static_cast<int>(std::lround(px_y(f, t.value)));
-    draw_line(img, f.x0 - kTickLen, y, f.x0 - 1, y, kInk);
-    const int ly = y - th / 2;
-    if (ly + th + 3 > last_top) continue;
-    draw_text(img, f.x0 - kTickLen - 4 - text_width(t.label), ly, t.label, kInk);
-    last_top = ly;
-  }
-
-  // Title and axis labels
-  if (!options.title.empty()) {
-    const int w = text_width(options.title, 2);
-    draw_text(img, std::max(kPad, (options.width - w) / 2), kPad, options.title, kInk, 2);
-  }
-  if (!options.x_label.empty()) {
-    const int w = text_width(options.x_label);
-    draw_text(img, std::max(kPad, (f.x0 + f.x1 - w) / 2), options.height - kPad - th, options.x_label, kInk);
-  }
-  if (!options.y_label.empty()) {
-    const int w = text_width(options.y_label);
-    draw_text_up(img, kPad, std::max(kPad, (f.y0 + f.y1 - w) / 2), options.y_label, kInk);
-  }
-
-  draw_legend(img, f, series, curves);
+  draw_plot(img, series, options, f);
   return img;
 }
 

@@ -1,5 +1,6 @@
 #pragma once
-// Line plots of training curves and sweeps, rendered to an Image / PNG.
+// Line plots of training curves and sweeps, drawn with cairo (core/canvas.hpp)
+// into an Image / PNG.
 #include <optional>
 #include <string>
 #include <vector>

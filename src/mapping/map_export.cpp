@@ -14,6 +14,7 @@
 #include "data/types.hpp"
 #include "mapping/side_file.hpp"
 #include "core/atomic_file.hpp"
+#include "core/canvas.hpp"
 #include "core/classes.hpp"
 
 namespace roctomap::mapping {
@@ -90,6 +91,8 @@ Frame make_frame(const std::vector<Stamp>& stamps, double resolution, const MapB
           std::max(1, static_cast<int>(std::ceil(size.y() * view.pixels_per_metre)))};
 }
 
+// Cells are pixel-aligned squares: written straight into the raster, clipped
+// to the panel so neighbouring panels are never painted.
 void draw_stamps(Image& img, int x0, int y0, const Frame& f, std::vector<Stamp> stamps, double resolution) {
   std::stable_sort(stamps.begin(), stamps.end(),
                    [](const Stamp& a, const Stamp& b) { return a.layer != b.layer ? a.layer < b.layer : a.z < b.z; });
@@ -97,12 +100,11 @@ void draw_stamps(Image& img, int x0, int y0, const Frame& f, std::vector<Stamp> 
   for (const Stamp& s : stamps) {
     const int px = static_cast<int>(std::floor((s.x - resolution / 2 - f.extent.min().x()) * f.ppm));
     const int py = static_cast<int>(std::floor((f.extent.max().y() - (s.y + resolution / 2)) * f.ppm));
-    // Clip to the panel so neighbouring panels are never painted.
     const int cx0 = std::max(px, 0), cy0 = std::max(py, 0);
     const int cx1 = std::min(px + side, f.width), cy1 = std::min(py + side, f.height);
-    if (cx1 > cx0 && cy1 > cy0) fill_rect(img, x0 + cx0, y0 + cy0, cx1 - cx0, cy1 - cy0, s.colour);
+    for (int y = cy0; y < cy1; ++y)
+      for (int x = cx0; x < cx1; ++x) img.set(x0 + x, y0 + y, s.colour);
   }
-  draw_rect(img, x0 - 1, y0 - 1, f.width + 2, f.height + 2, {120, 120, 120});
 }
 
 std::vector<Stamp> prediction_stamps(const std::vector<CellView>& cells) {
@@ -118,28 +120,36 @@ struct LegendItem {
   Rgb colour;
 };
 
-constexpr int kPad = 12, kTitleScale = 2, kTextScale = 1;
+constexpr int kPad = 12;
+constexpr double kTitleSize = 16, kTextSize = 11;  // em, pixels
+constexpr Rgb kInk{0, 0, 0};
 
-int legend_height() { return text_height(kTextScale) + text_descent(kTextScale) + 2 * 8; }
+int line_height(double size) {
+  const TextSize t = measure_text("", size);
+  return static_cast<int>(std::ceil(t.ascent + t.descent));
+}
 
-// The legend and a 10 m scale bar in one row starting at (x, y).
-void draw_legend(Image& img, int x, int y, const std::vector<LegendItem>& items, double ppm) {
-  int cx = x;
+int legend_height() { return line_height(kTextSize) + 2 * 8; }
+
+// The legend and a 10 m scale bar in one row whose top is y.
+void draw_legend(Canvas& cv, int x, int y, const std::vector<LegendItem>& items, double ppm) {
+  const double baseline = y + 5 + 0.36 * kTextSize;  // the text's middle level with the 10-pixel swatches
+  double cx = x;
   for (const LegendItem& it : items) {
-    fill_rect(img, cx, y, 10, 10, it.colour);
-    draw_rect(img, cx, y, 10, 10, {90, 90, 90});
-    draw_text(img, cx + 14, y + 2, it.name, {0, 0, 0}, kTextScale);
-    cx += 14 + text_width(it.name, kTextScale) + 16;
+    cv.fill_rect(cx, y, 10, 10, it.colour);
+    cv.stroke_rect(cx, y, 10, 10, {90, 90, 90});
+    cv.text(cx + 14, baseline, it.name, kInk, kTextSize);
+    cx += 14 + std::ceil(cv.measure(it.name, kTextSize).width) + 16;
   }
   const int bar = static_cast<int>(std::lround(10.0 * ppm));
-  fill_rect(img, cx, y + 4, bar, 3, {0, 0, 0});
-  draw_text(img, cx + bar + 6, y + 2, "10 m", {0, 0, 0}, kTextScale);
+  cv.fill_rect(cx, y + 4, bar, 3, kInk);
+  cv.text(cx + bar + 6, baseline, "10 m", kInk, kTextSize);
 }
 
 int legend_width(const std::vector<LegendItem>& items, double ppm) {
-  int w = 0;
-  for (const LegendItem& it : items) w += 14 + text_width(it.name, kTextScale) + 16;
-  return w + static_cast<int>(std::lround(10.0 * ppm)) + 6 + text_width("10 m", kTextScale);
+  double w = 0;
+  for (const LegendItem& it : items) w += 14 + std::ceil(measure_text(it.name, kTextSize).width) + 16;
+  return static_cast<int>(std::ceil(w + std::lround(10.0 * ppm) + 6 + measure_text("10 m", kTextSize).width));
 }
 
 std::vector<LegendItem> class_legend(bool with_do_not_care) {
@@ -152,22 +162,28 @@ std::vector<LegendItem> class_legend(bool with_do_not_care) {
 // Panels side by side under a title, each with its caption, the legend below.
 Image compose(const std::vector<std::pair<std::string, std::vector<Stamp>>>& panels, const Frame& f,
               double resolution, const std::string& title, const std::vector<LegendItem>& legend) {
-  const int title_h = text_height(kTitleScale) + text_descent(kTitleScale) + kPad;
-  const int caption_h = panels.size() > 1 ? text_height(kTextScale) + text_descent(kTextScale) + 6 : 0;
+  const TextSize title_font = measure_text("", kTitleSize, Weight::kBold), font = measure_text("", kTextSize);
+  const int title_h = line_height(kTitleSize) + kPad / 2;
+  const int caption_h = panels.size() > 1 ? line_height(kTextSize) + 6 : 0;
   const int n = static_cast<int>(panels.size());
   int slot = f.width;  // a panel and its caption
-  for (const auto& p : panels) slot = std::max(slot, text_width(p.first, kTextScale) + 8);
+  for (const auto& p : panels)
+    slot = std::max(slot, static_cast<int>(std::ceil(measure_text(p.first, kTextSize).width)) + 8);
   const int width = std::max(n * slot + (n + 1) * kPad, legend_width(legend, f.ppm) + 2 * kPad);
   const int height = kPad + title_h + caption_h + f.height + kPad + legend_height();
   Image img(width, height, {255, 255, 255});
-  draw_text(img, kPad, kPad, title, {0, 0, 0}, kTitleScale);
   const int y0 = kPad + title_h + caption_h;
+  for (int i = 0; i < n; ++i) draw_stamps(img, kPad + i * (slot + kPad), y0, f, panels[i].second, resolution);
+
+  Canvas cv(img);
+  cv.text(kPad, kPad + title_font.ascent, title, kInk, kTitleSize, Weight::kBold);
   for (int i = 0; i < n; ++i) {
     const int x0 = kPad + i * (slot + kPad);
-    if (caption_h > 0) draw_text(img, x0, kPad + title_h, panels[i].first, {0, 0, 0}, kTextScale);
-    draw_stamps(img, x0, y0, f, panels[i].second, resolution);
+    if (caption_h > 0) cv.text(x0, kPad + title_h + font.ascent, panels[i].first, kInk, kTextSize);
+    cv.stroke_rect(x0 - 1, y0 - 1, f.width + 2, f.height + 2, {120, 120, 120});
   }
-  draw_legend(img, kPad, y0 + f.height + kPad, legend, f.ppm);
+  draw_legend(cv, kPad, y0 + f.height + kPad, legend, f.ppm);
+  cv.finish();
   return img;
 }
 

@@ -2,7 +2,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <utility>
 
+#include "core/canvas.hpp"
 #include "sim/labels.hpp"
 
 namespace roctomap::sim {
@@ -65,7 +67,8 @@ Image render_bev(const std::vector<float>& points, const std::vector<uint32_t>& 
                            h - 1 - static_cast<int>(std::floor((y - view.extent.min().y()) * ppm)));
   };
 
-  // Points, layer by layer; within a layer in input order.
+  // Points, layer by layer; within a layer in input order. Objects are sparse,
+  // so each is a 2 x 2 square.
   const size_t n = labels.size();
   for (int l = 0; l < 3; ++l)
     for (size_t i = 0; i < n; ++i) {
@@ -73,39 +76,47 @@ Image render_bev(const std::vector<float>& points, const std::vector<uint32_t>& 
       if (layer(sem) != l) continue;
       const Eigen::Vector2i p = px(points[3 * i], points[3 * i + 1]);
       const Rgb c = semantic_colour(sem);
-      if (l == 2) {
-        fill_rect(img, p.x(), p.y(), 2, 2, c);  // objects are sparse; make them visible
-      } else {
-        img.set(p.x(), p.y(), c);
-      }
+      const int side = l == 2 ? 2 : 1;
+      for (int dy = 0; dy < side; ++dy)
+        for (int dx = 0; dx < side; ++dx) img.set(p.x() + dx, p.y() + dy, c);
     }
 
-  // Robot path.
-  for (size_t i = 1; i < path.size(); ++i) {
-    const Eigen::Vector2i a = px(path[i - 1].x(), path[i - 1].y()), b = px(path[i].x(), path[i].y());
-    draw_line(img, a.x(), a.y(), b.x(), b.y(), kPathColour, 2);
+  Canvas cv(img);
+  // Robot path, through the pixel centres, and a square at its start.
+  std::vector<std::pair<double, double>> line;
+  for (const Eigen::Vector2d& q : path) {
+    const Eigen::Vector2i p = px(q.x(), q.y());
+    line.emplace_back(p.x() + 0.5, p.y() + 0.5);
   }
-  if (!path.empty()) {
-    const Eigen::Vector2i s = px(path.front().x(), path.front().y());
-    fill_rect(img, s.x() - 4, s.y() - 4, 9, 9, kPathColour);
-  }
+  cv.polyline(line, kPathColour, 2);
+  if (!path.empty()) cv.fill_rect(line.front().first - 4.5, line.front().second - 4.5, 9, 9, kPathColour);
 
   // Legend, title and a 10 m scale bar.
-  const int rows = static_cast<int>(std::size(kLegend)) + 1, row_h = 11, lw = 112;
-  fill_rect(img, 4, 4, lw, rows * row_h + 8, {255, 255, 255});
-  draw_rect(img, 4, 4, lw, rows * row_h + 8, {0, 0, 0});
-  int y = 9;
+  constexpr double kText = 11, kTitle = 15;
+  constexpr Rgb kInk{0, 0, 0};
+  const TextSize font = cv.measure("", kText);
+  const int row_h = static_cast<int>(std::ceil(font.ascent + font.descent)) + 1;
+  double name_w = cv.measure("robot path", kText).width;
+  for (const LegendEntry& e : kLegend) name_w = std::max(name_w, cv.measure(e.name, kText).width);
+  const int rows = static_cast<int>(std::size(kLegend)) + 1, lw = 22 + static_cast<int>(std::ceil(name_w)) + 6;
+  cv.fill_rect(4, 4, lw, rows * row_h + 8, {255, 255, 255});
+  cv.stroke_rect(4, 4, lw, rows * row_h + 8, kInk);
+  double y = 8;
   for (const LegendEntry& e : kLegend) {
-    fill_rect(img, 9, y, 8, 8, semantic_colour(e.semantic));
-    draw_text(img, 22, y, e.name, {0, 0, 0});
+    cv.fill_rect(9, y + (row_h - 8) / 2, 8, 8, semantic_colour(e.semantic));
+    cv.text(22, y + font.ascent, e.name, kInk, kText);
     y += row_h;
   }
-  fill_rect(img, 9, y + 3, 8, 2, kPathColour);
-  draw_text(img, 22, y, "robot path", {0, 0, 0});
-  if (!view.title.empty()) draw_text(img, w - text_width(view.title, 2) - 8, 8, view.title, {0, 0, 0}, 2);
+  cv.fill_rect(9, y + row_h / 2 - 1, 8, 2, kPathColour);
+  cv.text(22, y + font.ascent, "robot path", kInk, kText);
+  if (!view.title.empty()) {
+    const TextSize t = cv.measure(view.title, kTitle, Weight::kBold);
+    cv.text(w - t.width - 8, 8 + t.ascent, view.title, kInk, kTitle, Weight::kBold);
+  }
   const int bar = static_cast<int>(std::lround(10.0f * ppm));
-  fill_rect(img, w - bar - 10, h - 14, bar, 3, {0, 0, 0});
-  draw_text(img, w - bar - 10, h - 26, "10 m", {0, 0, 0});
+  cv.fill_rect(w - bar - 10, h - 14, bar, 3, kInk);
+  cv.text(w - bar - 10, h - 18, "10 m", kInk, kText);
+  cv.finish();
   return img;
 }
 

@@ -1,9 +1,11 @@
-// Raster, font, PNG files and line plots: round trips through libpng, the
-// glyph cell against a hand-drawn 'A', damaged files named in the error, and
-// plots checked pixel by pixel for background, curves, title and legend.
+// Raster, PNG files and line plots: round trips through cairo's PNG writer and
+// reader, damaged and oversized files named in the error, and plots checked
+// pixel by pixel for background, curves (where the data puts them, and nowhere
+// else), title text (any printable ASCII and UTF-8) and legend.
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -38,6 +40,51 @@ size_t count_color(const Image& img, Rgb c, int x0 = 0, int y0 = 0, int x1 = -1,
 
 bool is_dark(Rgb c) { return c.r < 100 && c.g < 100 && c.b < 100; }
 
+// Coloured (not grey): a curve's pixels, antialiased edges included; the
+// grid, frame and text are all grey.
+bool is_tinted(Rgb c) { return std::max({c.r, c.g, c.b}) - std::min({c.r, c.g, c.b}) > 24; }
+
+// Within antialiasing of ref: a pixel mostly covered by a line of that colour.
+bool near(Rgb c, Rgb ref) {
+  return std::abs(c.r - ref.r) <= 80 && std::abs(c.g - ref.g) <= 80 && std::abs(c.b - ref.b) <= 80;
+}
+
+// The plot frame, found as the rows and columns that are mostly dark.
+struct FoundFrame {
+  int x0 = -1, y0 = -1, x1 = -1, y1 = -1;
+};
+FoundFrame find_frame(const Image& img) {
+  FoundFrame f;
+  for (int y = 0; y < img.height(); ++y) {
+    int dark = 0;
+    for (int x = 0; x < img.width(); ++x) dark += is_dark(img.get(x, y));
+    if (dark > img.width() / 2) (f.y0 < 0 ? f.y0 : f.y1) = y;
+  }
+  for (int x = 0; x < img.width(); ++x) {
+    int dark = 0;
+    for (int y = 0; y < img.height(); ++y) dark += is_dark(img.get(x, y));
+    if (dark > img.height() / 2) (f.x0 < 0 ? f.x0 : f.x1) = x;
+  }
+  return f;
+}
+
+// Dark pixels in the band above the frame, where the title is.
+size_t title_ink(const Image& img) {
+  const FoundFrame f = find_frame(img);
+  size_t n = 0;
+  for (int y = 0; y < f.y0 - 1; ++y)
+    for (int x = 0; x < img.width(); ++x) n += is_dark(img.get(x, y));
+  return n;
+}
+
+std::vector<Rgb> title_band(const Image& img) {
+  const FoundFrame f = find_frame(img);
+  std::vector<Rgb> px;
+  for (int y = 0; y < f.y0 - 1; ++y)
+    for (int x = 0; x < img.width(); ++x) px.push_back(img.get(x, y));
+  return px;
+}
+
 std::string slurp(const std::string& p) {
   std::ifstream f(p, std::ios::binary);
   return {std::istreambuf_iterator<char>(f), {}};
@@ -60,76 +107,6 @@ TEST_F(PlotTest, PngRoundTripIsExact) {
   EXPECT_EQ(std::distance(fs::directory_iterator(dir_), fs::directory_iterator{}), 1);
 }
 
-TEST_F(PlotTest, DrawTextAMatchesGlyphCellExactly) {
-  const char* art[7] = {".###.", "#...#", "#...#", "#####", "#...#", "#...#", "#...#"};
-  const Rgb white{255, 255, 255}, ink{0, 0, 0};
-  Image img(20, 20, white);
-  draw_text(img, 3, 4, "A", ink);
-  for (int y = 0; y < 20; ++y)
-    for (int x = 0; x < 20; ++x) {
-      const bool inside = x >= 3 && x < 8 && y >= 4 && y < 11;
-      const bool want = inside && art[y - 4][x - 3] == '#';
-      EXPECT_EQ(img.get(x, y) == ink, want) << "x = " << x << " y = " << y;
-    }
-  // Scale 2 doubles every pixel of the same cell.
-  Image big(20, 20, white);
-  draw_text(big, 0, 0, "A", ink, 2);
-  for (int y = 0; y < 20; ++y)
-    for (int x = 0; x < 20; ++x) {
-      const bool want = x < 10 && y < 14 && art[y / 2][x / 2] == '#';
-      EXPECT_EQ(big.get(x, y) == ink, want) << "scale 2, x = " << x << " y = " << y;
-    }
-  // A descender hangs text_descent() rows below the cell, no further.
-  Image g(20, 20, white);
-  draw_text(g, 3, 4, "g", ink);
-  for (int y = 0; y < 20; ++y)
-    for (int x = 0; x < 20; ++x)
-      if (g.get(x, y) == ink) {
-        EXPECT_TRUE(x >= 3 && x < 8 && y >= 4 && y < 4 + text_height() + text_descent()) << "x = " << x << " y = " << y;
-      }
-  EXPECT_EQ(count_color(g, ink, 3, 4 + text_height(), 8, 4 + text_height() + text_descent()), 4u) << "g's tail";
-  EXPECT_EQ(text_width("A"), 5);
-  EXPECT_EQ(text_width("AB", 2), 22);
-  EXPECT_EQ(text_width(""), 0);
-}
-
-TEST_F(PlotTest, EveryListedCharacterHasItsOwnGlyph) {
-  const std::string chars =
-      "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789.,-+:/%()_=[]<>#'";
-  const Rgb white{255, 255, 255}, ink{0, 0, 0};
-  auto render = [&](char c) {
-    Image img(5, 9, white);  // the cell and two descender rows
-    draw_text(img, 0, 0, std::string(1, c), ink);
-    return img.pixels();
-  };
-  const auto unknown = render('\x01');
-  std::vector<std::vector<Rgb>> seen;
-  for (char c : chars) {
-    const auto px = render(c);
-    EXPECT_NE(px, unknown) << "'" << c << "' falls back to the unknown glyph";
-    for (size_t i = 0; i < seen.size(); ++i)
-      EXPECT_NE(px, seen[i]) << "'" << c << "' looks like '" << chars[i] << "'";
-    seen.push_back(px);
-  }
-  EXPECT_EQ(render(' '), Image(5, 9, white).pixels());
-}
-
-TEST_F(PlotTest, LinesAndRectsStayInsideTheImage) {
-  Image img(10, 10, Rgb{255, 255, 255});
-  const Rgb red{255, 0, 0};
-  draw_line(img, -50, -50, 60, 60, red, 3);  // clipped, no crash
-  EXPECT_EQ(img.get(5, 5), red);
-  EXPECT_EQ(img.get(0, 9), (Rgb{255, 255, 255}));
-  draw_line(img, 0, 9, 9, 9, red);
-  EXPECT_EQ(count_color(img, red, 0, 9, 10, 10), 10u);
-  Image r(10, 10, Rgb{255, 255, 255});
-  draw_rect(r, 2, 2, 5, 4, red);
-  EXPECT_EQ(count_color(r, red), 2u * 5 + 2u * 2);
-  fill_rect(r, 8, 8, 10, 10, red);
-  EXPECT_EQ(count_color(r, red, 8, 8, 10, 10), 4u);
-  EXPECT_THROW(r.get(10, 0), std::out_of_range);
-}
-
 TEST_F(PlotTest, ReadPngRejectsDamagedFilesNamingThem) {
   const std::string good = path("good.png");
   write_png(Image(64, 48, Rgb{10, 200, 30}), good);
@@ -143,8 +120,18 @@ TEST_F(PlotTest, ReadPngRejectsDamagedFilesNamingThem) {
   std::ofstream(text) << "this is not an image\n";
   const std::string empty = path("empty.png");
   std::ofstream{empty};
+  // A header that claims 100000 x 100000 pixels: refused before anything is allocated.
+  std::string big = bytes;
+  for (int i = 0; i < 8; ++i) big[16 + i] = "\x00\x01\x86\xa0\x00\x01\x86\xa0"[i];
+  const std::string huge = path("huge.png");
+  std::ofstream(huge, std::ios::binary) << big;
+  // Image data with flipped bits (its CRC no longer matches).
+  std::string flipped = bytes;
+  for (size_t i = 40; i < 48 && i < flipped.size(); ++i) flipped[i] = static_cast<char>(flipped[i] ^ 0x5a);
+  const std::string damaged = path("damaged.png");
+  std::ofstream(damaged, std::ios::binary) << flipped;
 
-  for (const std::string& p : {truncated, header_only, text, empty, path("missing.png")}) {
+  for (const std::string& p : {truncated, header_only, text, empty, huge, damaged, path("missing.png")}) {
     try {
       read_png(p);
       ADD_FAILURE() << "read_png(" << p << ") did not throw";
@@ -202,6 +189,89 @@ TEST_F(PlotTest, TwoSeriesPlotRoundTrips) {
   for (int y = 0; y < 30; ++y)
     for (int x = 200; x < 600; ++x) title_dark += is_dark(img.get(x, y));
   EXPECT_GT(title_dark, 100u) << "title region";
+}
+
+TEST_F(PlotTest, CurvesLieWhereTheDataPutsThemAndNowhereElse) {
+  // y = 2.5 (blue) and y = x (orange) on x in [0, 10], y fixed to [0, 10];
+  // 200 points each, so no markers. x gets a 3 % margin: the axis is [-0.3, 10.3].
+  Series flat{"", {}, {}, {31, 119, 180}}, rising{"", {}, {}, {255, 127, 14}};
+  for (int i = 0; i < 200; ++i) {
+    const double x = 10.0 * i / 199;
+    flat.x.push_back(x), flat.y.push_back(2.5);
+    rising.x.push_back(x), rising.y.push_back(x);
+  }
+  PlotOptions opt;
+  opt.y_min = 0.0;
+  opt.y_max = 10.0;
+  const Image img = line_plot({flat, rising}, opt);
+  const FoundFrame f = find_frame(img);
+  ASSERT_GT(f.x0, 0);
+  ASSERT_GT(f.x1, f.x0 + 400);
+  ASSERT_GT(f.y0, 0);
+  ASSERT_GT(f.y1, f.y0 + 300);
+  // Data -> pixel centres: the axis ends sit on the centres of the frame's edge pixels.
+  auto col = [&](double x) { return f.x0 + 0.5 + (x + 0.3) / 10.6 * (f.x1 - f.x0); };
+  auto row = [&](double y) { return f.y1 + 0.5 - y / 10.0 * (f.y1 - f.y0); };
+  auto data_x = [&](double px) { return (px - f.x0 - 0.5) / (f.x1 - f.x0) * 10.6 - 0.3; };
+  std::vector<int> flat_cols(img.width()), rising_cols(img.width());
+  for (int y = 0; y < img.height(); ++y)
+    for (int x = 0; x < img.width(); ++x) {
+      const Rgb c = img.get(x, y);
+      if (!is_tinted(c)) continue;
+      const double cx = x + 0.5, cy = y + 0.5;
+      ASSERT_TRUE(x > f.x0 && x < f.x1 && y > f.y0 && y < f.y1) << "tinted pixel outside the plot area at " << x << ", " << y;
+      ASSERT_GE(cx, col(0) - 2.5) << "left of the first point: " << x << ", " << y;
+      ASSERT_LE(cx, col(10) + 2.5) << "right of the last point: " << x << ", " << y;
+      if (c.b > c.r) {  // blue: the flat line
+        EXPECT_LE(std::abs(cy - row(2.5)), 2.0) << "flat curve pixel at " << x << ", " << y;
+        if (near(c, flat.color)) ++flat_cols[x];
+      } else {  // orange: y = x
+        const double dx = std::clamp(data_x(cx), 0.0, 10.0);
+        EXPECT_LE(std::abs(cy - row(dx)), 3.0) << "rising curve pixel at " << x << ", " << y;
+        if (near(c, rising.color)) ++rising_cols[x];
+      }
+    }
+  // Both curves are solid: every column between the end points has a pixel
+  // mostly covered by the line (it is 2 pixels wide), except where the other
+  // curve is drawn over it.
+  const int from = static_cast<int>(std::ceil(col(0))) + 1, to = static_cast<int>(std::floor(col(10))) - 1;
+  const int crossing = static_cast<int>(col(2.5));
+  for (int x = from; x <= to; ++x) {
+    if (std::abs(x - crossing) <= 2) continue;
+    EXPECT_GE(flat_cols[x], 1) << "flat curve missing in column " << x;
+    EXPECT_GE(rising_cols[x], 1) << "rising curve missing in column " << x;
+  }
+}
+
+TEST_F(PlotTest, TitleTextRendersAsciiAndUtf8) {
+  Series s{"", {0, 1}, {0, 1}, default_palette()[0]};
+  auto plot = [&](const std::string& title) {
+    PlotOptions opt;
+    opt.title = title;
+    return line_plot({s}, opt);
+  };
+  // The title of mntd.png: its ';' is a semicolon, not a ':' or a '?'.
+  const std::string mntd = "Recall vs. MNTD; test days 03-04";
+  const Image img = plot(mntd);
+  EXPECT_GT(title_ink(img), 200u);
+  EXPECT_FALSE(title_band(img) == title_band(plot("Recall vs. MNTD: test days 03-04")));
+  EXPECT_FALSE(title_band(img) == title_band(plot("Recall vs. MNTD? test days 03-04")));
+  // Every printable ASCII character, and UTF-8: each title differs from the others.
+  std::string ascii;
+  for (char c = '!'; c <= '~'; ++c) ascii += c;
+  EXPECT_GT(title_ink(plot(ascii)), 500u);
+  const std::vector<std::string> utf8 = {"5 \u00b5s", "5 us", "1\u20132", "1-2", "90\u00b0"};
+  std::vector<std::vector<Rgb>> bands;
+  for (size_t i = 0; i < utf8.size(); ++i) {
+    const Image u = plot(utf8[i]);
+    EXPECT_GT(title_ink(u), 20u) << utf8[i];
+    bands.push_back(title_band(u));
+    for (size_t j = 0; j < i; ++j) EXPECT_FALSE(bands[i] == bands[j]) << utf8[i] << " vs " << utf8[j];
+  }
+  // Invalid UTF-8 in a title is drawn (as U+FFFD) and the rest of the plot still is.
+  const Image bad = plot("loss \xff\xfe");
+  EXPECT_GT(title_ink(bad), title_ink(plot("loss")));
+  EXPECT_GT(count_color(bad, s.color), 100u);
 }
 
 TEST_F(PlotTest, LogXSweepPlots) {
