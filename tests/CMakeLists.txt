@@ -74,3 +74,12 @@ add_test(NAME cli_experiment_tiny COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/e
 set_tests_properties(cli_bad_input cli_experiment_tiny PROPERTIES ENVIRONMENT "OMP_WAIT_POLICY=PASSIVE" TIMEOUT 900)
 add_test(NAME cli_crash_resume_infer COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/crash_resume_infer.sh $<TARGET_FILE:roctomap> 3)
 set_tests_properties(cli_crash_resume_infer PROPERTIES ENVIRONMENT "OMP_WAIT_POLICY=PASSIVE" TIMEOUT 600)
+
+# The map page in headless Chromium (tests/browser/browser_view.py): console
+# errors, class colours where the map has cells, hiding a class, a clicked
+# cell, the day slider. Skipped (77) without Chromium.
+add_executable(make_view_fixture browser/make_view_fixture.cpp)
+target_link_libraries(make_view_fixture PRIVATE roctomap_mapping nlohmann_json::nlohmann_json)
+add_test(NAME browser_view COMMAND ${ROCTOMAP_SYSTEM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/browser/browser_view.py
+         $<TARGET_FILE:roctomap> $<TARGET_FILE:make_view_fixture>)
+set_tests_properties(browser_view PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300 ENVIRONMENT "OMP_WAIT_POLICY=PASSIVE")

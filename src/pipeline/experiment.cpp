@@ -90,6 +90,7 @@ std::vector<StageTime> run_experiment(const ExperimentConfig& c) {
   const auto start = std::chrono::steady_clock::now();
   const json report = evaluate_stage(c, root, test_days, det_weights, maps_dir, gt_dir);
   write_experiment_figures(c, test_days, report, maps_dir, gt_dir, resolution);
+  write_experiment_html(c, root, test_days, report, maps_dir, gt_dir, resolution);
   times.push_back({"evaluate and report",
                    std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(), false});
   write_experiment_json(c, report, times);

@@ -15,6 +15,12 @@ void write_experiment_figures(const ExperimentConfig& c, const std::vector<std::
                               double resolution);
 // OUT/report.json: `report` (evaluate_stage) with the stage times.
 void write_experiment_json(const ExperimentConfig& c, nlohmann::json report, const std::vector<StageTime>& times);
+// OUT/report.html (experiment_report_html.cpp): Table I, the sweep, the
+// figures and the first test day's 3D maps of every method beside the ground
+// truth, linked. `root`: the dataset, for the robot's path.
+void write_experiment_html(const ExperimentConfig& c, const std::string& root, const std::vector<std::string>& test_days,
+                           const nlohmann::json& report, const std::string& maps_dir, const std::string& gt_dir,
+                           double resolution);
 // OUT/report.md; fusion_out and finetune_out are those stages' outputs.
 void write_experiment_report(const ExperimentConfig& c, const std::string& root,
                              const std::vector<std::string>& test_days, const nlohmann::json& report,
