@@ -10,3 +10,9 @@ set_target_properties(bench_engine PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_C
 add_executable(bench_mapping ${CMAKE_CURRENT_SOURCE_DIR}/bench_mapping.cpp)
 target_link_libraries(bench_mapping PRIVATE roctomap_mapping roctomap_sim OpenMP::OpenMP_CXX)
 set_target_properties(bench_mapping PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+
+# The map page's benchmark (bench/view_page.py): bench_view_cells writes a map
+# of N cells that `roctomap view` turns into a page for headless Chromium.
+add_executable(bench_view_cells ${CMAKE_CURRENT_SOURCE_DIR}/bench_view_cells.cpp)
+target_link_libraries(bench_view_cells PRIVATE roctomap_mapping)
+set_target_properties(bench_view_cells PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})

@@ -21,6 +21,9 @@ PACKAGES=(
   googletest libgtest-dev libgmock-dev
   # fuzzing (libFuzzer) and ThreadSanitizer with OpenMP (Archer)
   clang libclang-rt-14-dev libomp-14-dev lld
+  # the 3D map page's browser test (tests/browser) and benchmark (bench/view_page.py):
+  # headless Chromium with software WebGL (SwiftShader); fonts for its text
+  chromium fonts-dejavu-core
   # reference implementation and benchmarks
   python3 python3-numpy python3-torch python3-h5py
   libopenblas0-openmp libjemalloc2

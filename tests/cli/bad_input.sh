@@ -106,6 +106,19 @@ rm -rf "$work/out"
 row "truncated map file" "map_trunc\.h5" -- infer --load-map "$work/map_trunc.h5"
 row "foreign map file (a weight file)" "detector\.h5.*(map|format)" -- infer --load-map "$det"
 
+# The map page (roctomap view): missing input, a folder that is not an infer
+# output, a file that is not a map, a truncated map, a truncated day map.
+view() { "$bin" view "$@" --out "$work/page.html"; }
+row "view: missing input" "nothing\.h5: no such file or folder" -- view "$work/nothing.h5"
+row "view: not an infer output folder" "good: not an output folder of roctomap infer" -- view "$work/good"
+row "view: not a map (a weight file)" "detector\.h5.*not a semantic map" -- view "$det"
+row "view: truncated map file" "map_trunc\.h5" -- view "$work/map_trunc.h5"
+fresh
+infer >/dev/null 2>&1 || { echo "setup: infer on good data failed"; exit 1; }
+truncate -s -7 "$work/out/days/01/cells.ply"
+row "view: truncated day map" "days/01/cells\.ply" -- view "$work/out"
+[ -e "$work/page.html" ] && { echo "FAIL  view: a page was written for bad input"; fails=$((fails + 1)); }
+
 # Output folders: unwritable (under a regular file), and a full disk (a file
 # size limit: writes fail with EFBIG as on a full disk).
 fresh

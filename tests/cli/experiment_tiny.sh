@@ -12,13 +12,14 @@ args=(experiment --out "$out/exp" --days 4 --scans-per-day 6 --azimuth-steps 256
       --fusion-epochs 3 --detector-epochs 3 --finetune-epochs 2 --per-class 30 --quiet)
 "$bin" "${args[@]}" > "$out/first.log" 2>&1 || { tail -30 "$out/first.log"; exit 1; }
 
-for f in report.md report.json mntd.png bev_day03_nap.png bev_day03_lstm.png bev_day03_bayes.png \
+for f in report.md report.json report.html mntd.png bev_day03_nap.png bev_day03_lstm.png bev_day03_bayes.png \
          detector/detector.h5 fusion/fusion.h5 fusion/observations.h5 fusion/metrics.csv fusion/loss.png \
          maps/nap/map.h5 maps/nap/map.ot maps/nap/map.ply maps/nap/timing.csv maps/nap/days/04/cells.ply \
          maps/nap/days/04/bev.png maps/lstm/days/03/cells.ply maps/bayes/days/04/cells.ply groundtruth/03.ply; do
   [ -s "$out/exp/$f" ] || { echo "missing output $f"; exit 1; }
 done
 grep -q "Semantic mapping (Table I)" "$out/exp/report.md" || { echo "report.md has no Table I"; exit 1; }
+grep -q "Semantic mapping (Table I)" "$out/exp/report.html" || { echo "report.html has no Table I"; exit 1; }
 
 /usr/bin/python3 - "$out/exp/report.json" <<'PY'
 import json, math, sys

@@ -18,6 +18,7 @@ const kKeyOffset = 32768;      // OctoMap's tree_max_val: centre = (key - 32768 
 
 function bytesOf(id) {
   const s = text(id);
+  if (Uint8Array.fromBase64) return Uint8Array.fromBase64(s);
   const bin = atob(s);
   const out = new Uint8Array(bin.length);
   for (let i = 0; i < bin.length; ++i) out[i] = bin.charCodeAt(i);
@@ -77,11 +78,23 @@ function buildDay(panel, d) {
     const pos = new Float32Array(3 * count), index = new Uint32Array(count);
     return { k, count, pos, index, fill: 0 };
   });
+  // Each class's cells in a shuffled order, so that the first k points are an
+  // even sample of the class: while the camera moves a large map is drawn
+  // from such a sample (see render).
   for (let i = 0; i < cells.n; ++i) {
     const c = perClass[cells.label[i]];
-    const o = 3 * c.fill;
-    for (let a = 0; a < 3; ++a) c.pos[o + a] = (cells.keys[3 * i + a] - kKeyOffset + 0.5) * res;
     c.index[c.fill++] = i;
+  }
+  let seed = 12345;
+  const random = () => ((seed = (Math.imul(seed, 1103515245) + 12345) >>> 0) / 4294967296);
+  for (const c of perClass) {
+    for (let j = c.count - 1; j > 0; --j) {
+      const r = Math.floor(random() * (j + 1)), t = c.index[j];
+      c.index[j] = c.index[r];
+      c.index[r] = t;
+    }
+    for (let j = 0; j < c.count; ++j)
+      for (let a = 0; a < 3; ++a) c.pos[3 * j + a] = (cells.keys[3 * c.index[j] + a] - kKeyOffset + 0.5) * res;
   }
   const objects = perClass.map((c) => {
     const geometry = new THREE.BufferGeometry();
@@ -151,7 +164,7 @@ function showDay() {
 }
 
 // Panels in a grid: up to three in a row, four as two by two.
-function layout() {
+function layout(draw = true) {
   if (document.body.classList.contains('viewer')) {
     views.style.top = `${document.getElementById('top').getBoundingClientRect().height}px`;
   }
@@ -178,20 +191,44 @@ function layout() {
     Object.assign(title.style, { left: `${x + 4}px`, top: `${y + 4}px` });
     views.append(frame, title);
   });
-  render();
+  if (draw) render();
 }
 
 let frames = 0;
+// Level of detail: a frame while the camera moves draws at most
+// `movingPoints` points (an even sample of every class, by the shuffled
+// order), sized from the time of a full frame so that moving stays near
+// 30 ms a frame; when the camera stops the full map is drawn.
+const lod = { moving: false, movingPoints: Infinity, fullMs: 0 };
+function drawn(built, fraction) {
+  for (const o of built.objects) {
+    const n = o.geometry.getAttribute('position').count;
+    o.geometry.setDrawRange(0, fraction >= 1 ? n : Math.ceil(n * fraction));
+  }
+}
 function render() {
   const h = views.clientHeight;
+  const total = panels.reduce((s, p) => s + currentDay(p).cells.n, 0);
+  const fraction = lod.moving ? Math.min(1, lod.movingPoints / Math.max(total, 1)) : 1;
   for (const panel of panels) {
     const r = panel.rect;
     if (!r) continue;
+    drawn(currentDay(panel), fraction);
     renderer.setViewport(r.x, h - r.y - r.h, r.w, r.h);
     renderer.setScissor(r.x, h - r.y - r.h, r.w, r.h);
     renderer.render(panel.scene, camera);
   }
   ++frames;
+}
+// The time of one full frame, waiting for the GPU (one read of a pixel).
+function timeFullFrame() {
+  const gl = renderer.getContext(), px = new Uint8Array(4);
+  const t = performance.now();
+  render();
+  gl.readPixels(0, 0, 1, 1, gl.RGBA, gl.UNSIGNED_BYTE, px);
+  lod.fullMs = performance.now() - t;
+  const total = panels.reduce((s, p) => s + currentDay(p).cells.n, 0);
+  lod.movingPoints = lod.fullMs > 30 ? Math.max(20000, Math.floor((total * 30) / lod.fullMs)) : Infinity;
 }
 
 function fitCamera() {
@@ -317,8 +354,11 @@ canvas.addEventListener('pointerup', (e) => {
 buildControls();
 showDay();
 fitCamera();
-layout();
+layout(false);
+controls.addEventListener('start', () => { lod.moving = true; });
 controls.addEventListener('change', render);
+controls.addEventListener('end', () => { lod.moving = false; render(); });
+timeFullFrame();
 window.addEventListener('resize', layout);
 const status = document.getElementById('status');
 const cellCount = panels.reduce((s, p) => s + currentDay(p).cells.n, 0);
@@ -335,17 +375,24 @@ window.roctomapView = {
     const bounds = canvas.getBoundingClientRect();
     return [bounds.left + r.x + ((v.x + 1) / 2) * r.w, bounds.top + r.y + ((1 - v.y) / 2) * r.h, v.z];
   },
-  frameMs(n) {
+  // Mean time of n frames while the camera turns; moving: as while dragging
+  // (level of detail), else full frames.
+  frameMs(n, moving = false) {
     const gl = renderer.getContext(), px = new Uint8Array(4);
+    lod.moving = moving;
     const start = performance.now();
     for (let i = 0; i < n; ++i) {
-      camera.position.applyAxisAngle(new THREE.Vector3(0, 0, 1), 0.01);
+      camera.position.sub(controls.target).applyAxisAngle(new THREE.Vector3(0, 0, 1), 0.01).add(controls.target);
       camera.lookAt(controls.target);
       render();
       gl.readPixels(0, 0, 1, 1, gl.RGBA, gl.UNSIGNED_BYTE, px);  // waits for the frame
     }
-    return (performance.now() - start) / n;
+    const ms = (performance.now() - start) / n;
+    lod.moving = false;
+    render();
+    return ms;
   },
+  lod,
   frames: () => frames,
   ready: true,
 };
