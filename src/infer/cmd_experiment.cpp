@@ -1,7 +1,9 @@
 // roctomap experiment ...: the paper's experiment end to end (the README's main job).
 #include <spdlog/spdlog.h>
 
+#include <filesystem>
 #include <memory>
+#include <stdexcept>
 
 #include "infer/commands.hpp"
 #include "pipeline/experiment.hpp"
@@ -10,7 +12,9 @@ namespace roctomap::cli {
 namespace {
 
 struct ExperimentOptions {
-  std::string preset = "small", out, data, kitti, train_days = "01-07", test_days = "08-14", mntd = "1d";
+  std::string preset = "small", out, data, kitti, pretrain = "kitti", train_days = "01-07", test_days = "08-14",
+              mntd = "1d";
+  int mix_sim = -1;
   uint64_t seed = 1;
   int days = 14, scans_per_day = 0, azimuth_steps = 0, fusion_epochs = -1, detector_epochs = -1,
       finetune_epochs = -1, per_class = -1;
@@ -22,7 +26,18 @@ void run(const ExperimentOptions& o) {
   pipeline::ExperimentConfig c = pipeline::experiment_preset(o.preset);
   c.out_dir = o.out;
   c.data_root = o.data;
-  c.kitti_dir = o.kitti;
+  if (o.per_class > 0) c.pretrain_per_class = o.per_class;
+  // Pretraining source: the shipped KITTI sample unless --kitti names another folder.
+  if (o.pretrain == "sim") {
+    c.kitti_dir.clear();
+  } else {
+    c.kitti_dir = o.kitti.empty() ? std::string(ROCTOMAP_KITTI_SAMPLE_DIR) : o.kitti;
+    if (!std::filesystem::is_directory(c.kitti_dir))
+      throw std::runtime_error("the KITTI sample for pretraining is not at " + c.kitti_dir +
+                               ": pass --kitti DIR (a KITTI object training folder) or --pretrain sim");
+    if (o.pretrain == "kitti+sim") c.pretrain_mix_sim = o.mix_sim >= 0 ? o.mix_sim : c.pretrain_per_class;
+    else c.pretrain_mix_sim = 0;
+  }
   c.train_days = o.train_days;
   c.test_days = o.test_days;
   c.mntd = o.mntd;
@@ -35,7 +50,6 @@ void run(const ExperimentOptions& o) {
   if (o.fusion_epochs > 0) c.fusion.epochs = o.fusion_epochs;
   if (o.detector_epochs > 0) c.pretrain.epochs = o.detector_epochs;
   if (o.finetune_epochs > 0) c.finetune.epochs = o.finetune_epochs;
-  if (o.per_class > 0) c.pretrain_per_class = o.per_class;
   c.progress = o.progress;
   const std::vector<pipeline::StageTime> times = pipeline::run_experiment(c);
   double total = 0;
@@ -53,7 +67,7 @@ void add_experiment(CLI::App& app) {
   CLI::App* cmd = app.add_subcommand(
       "experiment",
       "The paper's experiment end to end: simulate the parking lot (unless --data) -> pretrain the\n"
-      "detector (KITTI if --kitti, else simulated objects) -> fine-tune it on the training days ->\n"
+      "detector (on the shipped KITTI sample, --kitti DIR, or simulated objects) -> fine-tune it on the training days ->\n"
       "train the Nap-LSTM on the training days -> map the test days with Nap-LSTM, LSTM without\n"
       "napping and the Bayesian update (and the MNTD sweep) -> evaluate -> OUT/report.md (Table I),\n"
       "report.json, mntd.png, bird's-eye views. Stages already done with the same inputs are reused.");
@@ -62,7 +76,12 @@ void add_experiment(CLI::App& app) {
       ->check(CLI::IsMember({"small", "paper"}));
   cmd->add_option("--data", o->data, "A SemanticKITTI-layout dataset instead of the simulated one")
       ->check(CLI::ExistingDirectory);
-  cmd->add_option("--kitti", o->kitti, "KITTI object training folder for pretraining")->check(CLI::ExistingDirectory);
+  cmd->add_option("--pretrain", o->pretrain,
+                  "Detector pretraining: kitti (KITTI object frames), sim (simulated objects) or kitti+sim")
+      ->capture_default_str()->check(CLI::IsMember({"kitti", "sim", "kitti+sim"}));
+  cmd->add_option("--kitti", o->kitti, "KITTI object training folder for pretraining (default: the shipped sample, "
+                  "data/kitti_object_sample/training)")->check(CLI::ExistingDirectory);
+  cmd->add_option("--mix-sim", o->mix_sim, "kitti+sim: simulated clusters per class (default: --per-class)");
   cmd->add_option("--train-days", o->train_days, "Training days")->capture_default_str();
   cmd->add_option("--test-days", o->test_days, "Test days")->capture_default_str();
   cmd->add_option("--mntd", o->mntd, "Nap-LSTM MNTD at test time")->capture_default_str();

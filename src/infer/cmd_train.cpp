@@ -1,8 +1,11 @@
 // roctomap train detector: options into pipeline::TrainDetectorJob.
+#include <cstdio>
+#include <map>
 #include <memory>
 
 #include "infer/commands.hpp"
 #include "pipeline/train_detector_job.hpp"
+#include "train/detector_eval.hpp"
 
 namespace roctomap::cli {
 
@@ -14,8 +17,8 @@ void add_train(CLI::App& app) {
   CLI::App* det = train->add_subcommand(
       "detector",
       "Train the single-scan detector (PointNet with objectness pooling): on a KITTI object\n"
-      "directory (--kitti: objects from the label boxes, background from clusters in the camera's\n"
-      "view that touch no box, HDL-64E converted to HDL-32E rings), or else on simulated object\n"
+      "directory (--kitti: the detector's clusters of the scans converted to HDL-32E rings, each\n"
+      "labelled by the majority of its points, plus the points of each label box), or else on simulated object\n"
       "clusters (cars, pedestrians, cyclists, background structures as a 32-beam lidar sees them);\n"
       "or fine-tune on mapping days (--data, --days: the detector's own clusters of the labelled\n"
       "scans, each labelled by the majority of its points), by default with lr 0.001 and 10 epochs");
@@ -37,6 +40,18 @@ void add_train(CLI::App& app) {
       ->capture_default_str()->check(CLI::NonNegativeNumber)->needs("--data");
   det->add_option("--init", opts->init, "Initial weights (a detector.h5, architecture checked)")->check(CLI::ExistingFile);
   det->add_option("--kitti-frames", opts->kitti_frames, "Use only the first N KITTI frames (0: all)")->capture_default_str();
+  const std::map<std::string, KittiSamples> kitti_samples = {
+      {"clusters", KittiSamples::Clusters}, {"boxes", KittiSamples::Boxes}, {"both", KittiSamples::ClustersAndBoxes}};
+  det->add_option("--kitti-samples", opts->kitti_samples,
+                  "KITTI training samples: the detector's majority-labelled clusters, the box points, or both")
+      ->transform(CLI::CheckedTransformer(kitti_samples, CLI::ignore_case))->default_str("both")->needs("--kitti");
+  det->add_option("--mix-sim", opts->mix_sim_per_class,
+                  "With --kitti: add this many simulated clusters per class to the training side")
+      ->capture_default_str()->check(CLI::NonNegativeNumber)->needs("--kitti");
+  auto cv_folds = std::make_shared<int>(0);
+  det->add_option("--cv", *cv_folds,
+                  "With --kitti: K-fold cross-validation by frame (OUT/fold-K/, OUT/cv.json) instead of one training")
+      ->check(CLI::Range(2, 100))->needs("--kitti");
   det->add_option("--epochs", opts->train.epochs, "Epochs")->capture_default_str()->check(CLI::PositiveNumber);
   det->add_option("--lr", opts->train.lr, "Initial learning rate (Adam)")->capture_default_str()->check(CLI::PositiveNumber);
   det->add_option("--lr-decay", opts->train.lr_decay, "Learning-rate decay per epoch")
@@ -50,14 +65,32 @@ void add_train(CLI::App& app) {
   det->add_option("--max-points", opts->sim.max_points, "Points per cluster at most")->capture_default_str();
   det->add_option("--seed", opts->train.seed, "Random seed (data, initialisation, shuffling)")->capture_default_str();
   det->add_flag("--resume", opts->train.resume, "Continue from OUT/checkpoint.h5 if present");
-  det->add_flag("!--no-class-weights", opts->train.class_weights, "Do not weight the loss by inverse class frequency");
-  det->add_flag("!--no-augment", opts->train.random_yaw, "No random yaw rotation of the clusters");
+  det->add_option("--steps", opts->train.steps_per_epoch, "Mini-batches per epoch (0: one pass over the clusters)")
+      ->capture_default_str()->check(CLI::NonNegativeNumber);
+  det->add_option("--class-balance", opts->train.class_balance,
+                  "Batches drawn with p(class) ~ count^(1 - B): 0 the natural mix, 1 every class equally often")
+      ->capture_default_str()->check(CLI::Range(0.0f, 1.0f));
+  det->add_flag("--class-weights,!--no-class-weights", opts->train.class_weights,
+                "Weight the loss by the inverse class frequency of the drawn mix")->capture_default_str();
+  det->add_flag("!--no-augment", opts->train.augment,
+                "No augmentation (rotation about z, scaling, jitter, point dropout, occlusion): clusters only centred");
   det->add_flag("!--quiet", opts->train.progress, "No progress bar");
-  det->callback([opts, det] {
+  det->callback([opts, det, cv_folds] {
     // The paper's fine-tuning: lr 0.001 for 10 epochs, unless given.
+    // The experiment's fine-tuning (experiment_preset.cpp): one pass an epoch, class weights.
     if (!opts->data_root.empty()) {
       if (det->get_option("--lr")->count() == 0) opts->train.lr = 0.001f;
       if (det->get_option("--epochs")->count() == 0) opts->train.epochs = 10;
+      if (det->get_option("--steps")->count() == 0) opts->train.steps_per_epoch = 0;
+      if (det->get_option("--class-balance")->count() == 0) opts->train.class_balance = 0.0f;
+      if (det->get_option("--class-weights")->count() == 0) opts->train.class_weights = true;
+    }
+    if (*cv_folds > 0) {
+      const pipeline::DetectorCvResult r = pipeline::run_detector_cv(*opts, *cv_folds);
+      std::printf("%d-fold cross-validation by frame on %s (wrote %s/cv.json)\n\n%s", *cv_folds,
+                  opts->kitti_dir.c_str(), opts->train.out_dir.c_str(), detector_eval_table(r.pooled).c_str());
+      std::printf("overall accuracy %.3f, mean accuracy %.3f\n", r.pooled.accuracy, r.pooled.mean_accuracy);
+      return;
     }
     pipeline::run_train_detector(*opts);
   });

@@ -26,6 +26,11 @@ void Linear::init(ParamStore& store, Rng& rng) const {
   if (bias >= 0) init_uniform(store, bias, bound, rng);
 }
 
+void Linear::init_relu(ParamStore& store, Rng& rng) const {
+  init_uniform(store, weight, std::sqrt(6.0f / static_cast<float>(in)), rng);
+  if (bias >= 0) store.value(bias).fill(0.0f);
+}
+
 Var Linear::operator()(const Binder& p, const Var& x, Activation act) const {
   return linear(x, p(weight), bias >= 0 ? p(bias) : Var(), act);
 }
@@ -38,6 +43,15 @@ Mlp::Mlp(ParamStore& store, const std::string& prefix, const std::vector<int64_t
 
 void Mlp::init(ParamStore& store, Rng& rng) const {
   for (const Linear& l : layers) l.init(store, rng);
+}
+
+void Mlp::init_relu(ParamStore& store, Rng& rng) const {
+  for (size_t i = 0; i < layers.size(); ++i) {
+    if (i + 1 < layers.size() || relu_last)
+      layers[i].init_relu(store, rng);
+    else
+      layers[i].init(store, rng);
+  }
 }
 
 Var Mlp::operator()(const Binder& p, const Var& x) const {

@@ -28,6 +28,10 @@ struct Linear {
   Linear() = default;
   Linear(ParamStore& store, const std::string& prefix, int64_t in, int64_t out, bool with_bias = true);
   void init(ParamStore& store, Rng& rng) const;
+  // He (Kaiming) uniform for a layer followed by ReLU: W ~ U(-sqrt(6/in), sqrt(6/in)),
+  // b = 0, so activations keep their scale through a deep ReLU stack (PyTorch's
+  // default shrinks them by about sqrt(1/6) a layer).
+  void init_relu(ParamStore& store, Rng& rng) const;
   Var operator()(const Binder& p, const Var& x, Activation act = Activation::None) const;
 };
 
@@ -38,6 +42,8 @@ struct Mlp {
   Mlp() = default;
   Mlp(ParamStore& store, const std::string& prefix, const std::vector<int64_t>& sizes, bool relu_last);
   void init(ParamStore& store, Rng& rng) const;
+  // init_relu for the layers followed by ReLU, init for a last layer without.
+  void init_relu(ParamStore& store, Rng& rng) const;
   Var operator()(const Binder& p, const Var& x) const;
 };
 

@@ -44,6 +44,7 @@ std::vector<StageTime> run_experiment(const ExperimentConfig& c) {
   // 2. Detector pretraining (KITTI or simulated objects)
   const std::string pre_dir = sub("detector_pretrain");
   const json pre_in = {{"kitti", c.kitti_dir}, {"kitti_frames", c.kitti_frames}, {"per_class", c.pretrain_per_class},
+                       {"mix_sim", c.kitti_dir.empty() ? 0 : c.pretrain_mix_sim},
                        {"train", detector_train_json(c.pretrain)}};
   times.push_back(run_stage("pretrain detector", pre_dir, pre_in,
                             [&](bool resume) { return pretrain_detector_stage(c, pre_dir, resume); }));

@@ -35,7 +35,11 @@ struct ExperimentConfig {
   std::string out_dir;
   std::string preset = "small";  // simulator preset and the stage sizes that go with it
   std::string data_root;         // a SemanticKITTI-layout dataset; empty: simulate into OUT/data
-  std::string kitti_dir;         // KITTI object training folder for pretraining; empty: simulated objects
+  // Pretraining: KITTI object frames (kitti_dir; the command line's default is
+  // the shipped sample), with pretrain_mix_sim simulated clusters per class
+  // added when > 0; simulated objects alone when kitti_dir is empty.
+  std::string kitti_dir;
+  int pretrain_mix_sim = 0;
   std::string train_days = "01-07", test_days = "08-14";
   uint64_t seed = 1;
   // Simulation (when data_root is empty): 0 keeps the preset's value.
@@ -43,7 +47,7 @@ struct ExperimentConfig {
   // Detector: pretraining (paper: 20 epochs, lr 0.005, decay 0.95) and
   // fine-tuning on the training days (paper: 10 epochs, lr 0.001).
   DetectorTrainConfig pretrain;
-  int pretrain_per_class = 300;  // simulated clusters per class
+  int pretrain_per_class = 300;  // simulated clusters per class (without kitti_dir)
   int kitti_frames = 0;          // 0: all
   DetectorTrainConfig finetune;
   size_t finetune_scan_stride = 4;

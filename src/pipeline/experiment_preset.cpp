@@ -9,8 +9,14 @@ using nlohmann::json;
 ExperimentConfig experiment_preset(const std::string& name) {
   ExperimentConfig c;
   c.preset = name;
+  // Fine-tuning as before the real-detector work: one pass over the day's
+  // clusters an epoch (background already capped at 3 per object cluster),
+  // inverse-frequency weights.
   c.finetune.epochs = 10;
   c.finetune.lr = 0.001f;
+  c.finetune.class_balance = 0.0f;
+  c.finetune.class_weights = true;
+  c.finetune.steps_per_epoch = 0;
   if (name == "small") {
     c.fusion.epochs = 10;
   } else if (name == "paper") {
@@ -24,15 +30,22 @@ ExperimentConfig experiment_preset(const std::string& name) {
 }
 
 json detector_train_json(const DetectorTrainConfig& t) {
+  const ClusterAugmentConfig& a = t.augmentation;
+  json augment = nullptr;
+  if (t.augment)
+    augment = {{"yaw", a.yaw}, {"scale", {a.scale_min, a.scale_max}}, {"jitter_sigma", a.jitter_sigma},
+               {"dropout_max", a.dropout_max}, {"occlusion_prob", a.occlusion_prob},
+               {"occlusion_max", a.occlusion_max}, {"min_points", a.min_points}};
   return {{"epochs", t.epochs}, {"lr", t.lr}, {"lr_decay", t.lr_decay}, {"batch", t.batch},
-          {"clip", t.clip_grad_norm}, {"class_weights", t.class_weights}, {"random_yaw", t.random_yaw},
-          {"seed", t.seed}};
+          {"steps_per_epoch", t.steps_per_epoch}, {"clip", t.clip_grad_norm}, {"class_balance", t.class_balance},
+          {"class_weights", t.class_weights}, {"augment", augment}, {"seed", t.seed}};
 }
 
 json experiment_settings_json(const ExperimentConfig& c) {
   return {{"preset", c.preset},
           {"data", c.data_root.empty() ? "simulated" : c.data_root},
           {"kitti", c.kitti_dir},
+          {"pretrain_mix_sim", c.pretrain_mix_sim},
           {"train_days", c.train_days},
           {"test_days", c.test_days},
           {"seed", c.seed},

@@ -88,6 +88,7 @@ json pretrain_detector_stage(const ExperimentConfig& c, const std::string& dir, 
   job.train.resume = resume;
   job.kitti_dir = c.kitti_dir;
   job.kitti_frames = c.kitti_frames;
+  job.mix_sim_per_class = c.kitti_dir.empty() ? 0 : c.pretrain_mix_sim;
   job.per_class = c.pretrain_per_class;
   job.val_fraction = 0.2f;  // the first fifth of the clusters
   const TrainDetectorResult r = run_train_detector(job);

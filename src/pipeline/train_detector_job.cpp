@@ -2,16 +2,19 @@
 
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <nlohmann/json.hpp>
 
 #include "core/classes.hpp"
 #include "data/day_list.hpp"
+#include "data/kitti_object.hpp"
 #include "data/semantickitti.hpp"
 #include "nn/models/pointnet.hpp"
 #include "nn/weights_io.hpp"
 #include "pipeline/stage.hpp"
 #include "train/kitti_samples.hpp"
+#include "train/detector_eval.hpp"
 #include "train/sample_split.hpp"
 #include "core/atomic_file.hpp"
 
@@ -31,6 +34,28 @@ void shuffle_samples(std::vector<ObjectSample>& all, uint64_t seed) {
   for (size_t i = all.size(); i > 1; --i) std::swap(all[i - 1], all[shuffle.below(i)]);
 }
 
+std::vector<ObjectSample> kitti_samples(const TrainDetectorJob& job, KittiSamples which) {
+  KittiSampleConfig kc;
+  kc.samples = which;
+  kc.max_points = job.sim.max_points;
+  KittiSampleStats st;
+  std::vector<ObjectSample> all = kitti_object_samples(job.kitti_dir, kc, job.train.seed, job.kitti_frames, &st);
+  spdlog::info("KITTI {}: {} frames (HDL-32E rings) -> {} background, {} car, {} pedestrian, {} cyclist samples ({})",
+               job.kitti_dir, st.frames, st.samples_per_class[0], st.samples_per_class[1], st.samples_per_class[2],
+               st.samples_per_class[3],
+               which == KittiSamples::Boxes ? "box points" : which == KittiSamples::Clusters ? "clusters" : "clusters and box points");
+  return all;
+}
+
+// Simulated clusters added to KITTI training (their source stays -1: never held out).
+void add_simulated(const TrainDetectorJob& job, std::vector<ObjectSample>& train) {
+  if (job.mix_sim_per_class <= 0) return;
+  spdlog::info("adding {} simulated clusters per class", job.mix_sim_per_class);
+  std::vector<ObjectSample> sim = simulate_object_set(job.mix_sim_per_class, job.sim, job.train.seed + 17);
+  train.insert(train.end(), std::make_move_iterator(sim.begin()), std::make_move_iterator(sim.end()));
+  shuffle_samples(train, job.train.seed + 18);
+}
+
 // The training clusters of the job's source, shuffled where they come in order.
 std::vector<ObjectSample> training_samples(const TrainDetectorJob& job, TrainDetectorResult& r) {
   const uint64_t seed = job.train.seed;
@@ -44,13 +69,7 @@ std::vector<ObjectSample> training_samples(const TrainDetectorJob& job, TrainDet
     log_mapping_samples(job.data_root + " days " + job.days, r.mapping);
     shuffle_samples(all, seed);
   } else if (!job.kitti_dir.empty()) {
-    KittiSampleConfig kc;
-    kc.max_points = job.sim.max_points;
-    KittiSampleStats st;
-    all = kitti_object_samples(job.kitti_dir, kc, seed, job.kitti_frames, &st);
-    spdlog::info("KITTI {}: {} frames (HDL-32E rings) -> {} background, {} car, {} pedestrian, {} cyclist samples",
-                 job.kitti_dir, st.frames, st.samples_per_class[0], st.samples_per_class[1], st.samples_per_class[2],
-                 st.samples_per_class[3]);
+    all = kitti_samples(job, job.kitti_samples);
     // Shuffled before the validation split: the samples come frame by frame.
     shuffle_samples(all, seed);
   } else {
@@ -99,6 +118,7 @@ TrainDetectorResult run_train_detector(const TrainDetectorJob& job) {
     SampleSplit split = split_by_source(train, job.val_fraction, cfg.seed);
     train = std::move(split.train);
     val = std::move(split.val);
+    add_simulated(job, train);
   } else {
     // The first fraction of the shuffled clusters. Clusters of nearby scans of
     // one day are near copies: val_days gives the honest validation.
@@ -113,6 +133,74 @@ TrainDetectorResult run_train_detector(const TrainDetectorJob& job) {
   write_summary(cfg.out_dir, r);
   spdlog::info("validation: overall accuracy {:.3f}, mean accuracy {:.3f}", r.val.accuracy, r.val.mean_accuracy);
   spdlog::info("wrote {}/detector.h5, metrics.csv, summary.json", cfg.out_dir);
+  return r;
+}
+
+}  // namespace roctomap::pipeline
+
+namespace roctomap::pipeline {
+
+DetectorCvResult run_detector_cv(const TrainDetectorJob& job, int folds) {
+  namespace fs = std::filesystem;
+  if (job.kitti_dir.empty()) throw std::invalid_argument("cross-validation needs a KITTI object folder");
+  if (folds < 2) throw std::invalid_argument("cross-validation needs at least 2 folds");
+  std::vector<int> frames = data::list_labelled_kitti_frames(job.kitti_dir);
+  if (job.kitti_frames > 0 && static_cast<int>(frames.size()) > job.kitti_frames) frames.resize(job.kitti_frames);
+  if (static_cast<int>(frames.size()) < folds)
+    throw std::invalid_argument(job.kitti_dir + ": " + std::to_string(frames.size()) + " frames for " +
+                                std::to_string(folds) + " folds");
+  nn::Rng order_rng(job.train.seed * 31 + 5);
+  for (size_t i = frames.size(); i > 1; --i) std::swap(frames[i - 1], frames[order_rng.below(i)]);
+  DetectorCvResult r;
+  r.fold_frames.resize(folds);
+  for (size_t i = 0; i < frames.size(); ++i) r.fold_frames[i % folds].push_back(frames[i]);
+  for (auto& f : r.fold_frames) std::sort(f.begin(), f.end());
+
+  const std::vector<ObjectSample> train_all = kitti_samples(job, job.kitti_samples);
+  const std::vector<ObjectSample> test_all = kitti_samples(job, KittiSamples::Clusters);
+  r.pooled.confusion.assign(kNumClasses, std::vector<int64_t>(kNumClasses, 0));
+  double nll = 0;
+  int64_t counted = 0;
+  for (int k = 0; k < folds; ++k) {
+    const std::vector<int>& held = r.fold_frames[k];
+    auto in_fold = [&](const ObjectSample& s) { return std::find(held.begin(), held.end(), s.source) != held.end(); };
+    std::vector<ObjectSample> train, test;
+    for (const ObjectSample& s : train_all)
+      if (!in_fold(s)) train.push_back(s);
+    for (const ObjectSample& s : test_all)
+      if (in_fold(s)) test.push_back(s);
+    shuffle_samples(train, job.train.seed + static_cast<uint64_t>(k));
+    add_simulated(job, train);
+    spdlog::info("fold {}/{}: {} frames held out, {} training and {} test clusters", k + 1, folds, held.size(),
+                 train.size(), test.size());
+    DetectorTrainConfig cfg = job.train;
+    cfg.out_dir = (fs::path(job.train.out_dir) / ("fold-" + std::to_string(k + 1))).string();
+    nn::ParamStore store;
+    nn::PointNet model(store);
+    nn::Rng rng(cfg.seed);
+    model.init(rng);
+    train_detector(model, train, test, cfg);
+    ClusterEval ev = evaluate_clusters(model, test, cfg.batch);
+    spdlog::info("fold {}: overall accuracy {:.3f}, mean accuracy {:.3f}", k + 1, ev.accuracy, ev.mean_accuracy);
+    for (int t = 0; t < kNumClasses; ++t)
+      for (int p = 0; p < kNumClasses; ++p) r.pooled.confusion[t][p] += ev.confusion[t][p];
+    int64_t n = 0;
+    for (const auto& row : ev.confusion)
+      for (int64_t v : row) n += v;
+    nll += ev.loss * static_cast<double>(n);
+    counted += n;
+    r.folds.push_back(std::move(ev));
+  }
+  finish_cluster_eval(r.pooled, nll, counted);
+  nlohmann::json j = detector_eval_json(r.pooled);
+  j["source"] = job.kitti_dir;
+  j["folds"] = nlohmann::json::array();
+  for (int k = 0; k < folds; ++k) {
+    nlohmann::json f = detector_eval_json(r.folds[k]);
+    f["frames"] = r.fold_frames[k];
+    j["folds"].push_back(f);
+  }
+  core::write_text_atomic((fs::path(job.train.out_dir) / "cv.json").string(), j.dump(2) + "\n");
   return r;
 }
 

@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "train/detector_training.hpp"
+#include "train/kitti_samples.hpp"
 #include "train/mapping_samples.hpp"
 #include "train/synthetic_objects.hpp"
 
@@ -28,7 +29,9 @@ struct TrainDetectorJob {
   // Pretraining (data_root empty): KITTI objects when kitti_dir is given, else simulated.
   std::string kitti_dir;
   int kitti_frames = 0;          // 0: all
-  int per_class = 300;           // simulated clusters per class
+  KittiSamples kitti_samples = KittiSamples::ClustersAndBoxes;  // training samples of kitti_dir
+  int per_class = 300;           // simulated clusters per class (without kitti_dir)
+  int mix_sim_per_class = 0;     // with kitti_dir: simulated clusters per class added to the training side
   SyntheticObjectConfig sim;     // its max_points bounds the clusters of every source
   // Fine-tuning on mapping days.
   std::string data_root;         // SemanticKITTI-layout root
@@ -45,5 +48,20 @@ struct TrainDetectorResult {
 };
 
 TrainDetectorResult run_train_detector(const TrainDetectorJob& job);
+
+// Frame-level cross-validation of KITTI pretraining (job.kitti_dir): the
+// labelled frames in a seeded order are dealt into `folds` folds; for each,
+// a fresh model is trained on the other folds' frames as run_train_detector
+// would (job.mix_sim_per_class simulated clusters added) and scored on the
+// fold's frames as `eval detector --kitti` scores (the detector's clusters,
+// majority-labelled). Writes OUT/fold-K/ (each fold's training) and
+// OUT/cv.json: the pooled scores (detector_eval_json), each fold's scores
+// and frames.
+struct DetectorCvResult {
+  ClusterEval pooled;                   // confusion summed over the folds
+  std::vector<ClusterEval> folds;
+  std::vector<std::vector<int>> fold_frames;
+};
+DetectorCvResult run_detector_cv(const TrainDetectorJob& job, int folds);
 
 }  // namespace roctomap::pipeline

@@ -6,23 +6,37 @@
 #include "nn/optim.hpp"
 #include "nn/weights_io.hpp"
 #include "core/classes.hpp"
+#include "train/class_sampler.hpp"
 #include "train/progress.hpp"
 #include "train/training_log.hpp"
 
 namespace roctomap {
 namespace {
 
-constexpr float kPi = 3.14159265358979f;
-
-std::vector<float> inverse_frequency_weights(const std::vector<ObjectSample>& set) {
-  std::vector<double> count(kNumClasses, 0.0);
+// Inverse-frequency weights of the mix the batches are drawn from.
+std::vector<float> inverse_frequency_weights(const std::vector<ObjectSample>& set, float balance) {
+  std::vector<int64_t> count(kNumClasses, 0);
   for (const auto& s : set)
-    if (s.label >= 0) count[s.label] += 1;
+    if (s.label >= 0) ++count[s.label];
+  const std::vector<double> p = class_draw_probabilities(count, balance);
   std::vector<float> w(kNumClasses, 1.0f);
-  const double total = static_cast<double>(set.size());
-  for (int c = 0; c < kNumClasses; ++c)
-    w[c] = count[c] > 0 ? static_cast<float>(total / (kNumClasses * count[c])) : 0.0f;
+  for (int c = 0; c < kNumClasses; ++c) w[c] = p[c] > 0 ? static_cast<float>(1.0 / (kNumClasses * p[c])) : 0.0f;
   return w;
+}
+
+// The clusters of one epoch, in order: a shuffled pass over the set for the
+// natural mix, else class-balanced draws.
+std::vector<size_t> epoch_order(const std::vector<ObjectSample>& set, const DetectorTrainConfig& cfg,
+                                size_t draws, nn::Rng& rng) {
+  if (cfg.class_balance == 0.0f && draws == set.size()) {
+    std::vector<size_t> order(set.size());
+    for (size_t i = 0; i < order.size(); ++i) order[i] = i;
+    for (size_t i = order.size(); i > 1; --i) std::swap(order[i - 1], order[rng.below(i)]);
+    return order;
+  }
+  std::vector<int> labels(set.size());
+  for (size_t i = 0; i < set.size(); ++i) labels[i] = set[i].label;
+  return balanced_draws(labels, kNumClasses, cfg.class_balance, draws, rng);
 }
 
 nn::WeightsMeta detector_meta(const nn::PointNet& model) {
@@ -41,24 +55,25 @@ std::vector<CurvePlot> detector_curves() {
 }  // namespace
 
 ClusterBatch make_batch(const std::vector<ObjectSample>& set, const std::vector<size_t>& order,
-                        size_t first, size_t last, nn::Rng* yaw_rng) {
+                        size_t first, size_t last, nn::Rng* rng, const ClusterAugmentConfig& augmentation) {
   ClusterBatch b;
-  size_t n = 0;
-  for (size_t i = first; i < last; ++i) n += set[order[i]].points.size() / 3;
-  b.points = nn::Tensor::empty(nn::Shape{static_cast<int64_t>(n), 3});
-  b.segment.reserve(n);
-  float* out = b.points.data();
-  std::vector<float> pts;
+  // Augmentation changes the point counts: the clusters go through one
+  // buffer, then into the batch tensor.
+  std::vector<float> all, pts;
   for (size_t i = first; i < last; ++i) {
     const ObjectSample& s = set[order[i]];
-    pts = s.points;
-    centre_points(pts);
-    if (yaw_rng) rotate_yaw(pts, yaw_rng->uniform(-kPi, kPi));
-    std::copy(pts.begin(), pts.end(), out);
-    out += pts.size();
+    if (rng) {
+      augment_cluster(s.points, augmentation, *rng, pts);
+    } else {
+      pts = s.points;
+      centre_points(pts);
+    }
+    all.insert(all.end(), pts.begin(), pts.end());
     b.segment.insert(b.segment.end(), pts.size() / 3, static_cast<int32_t>(i - first));
     b.labels.push_back(s.label);
   }
+  b.points = nn::Tensor::empty(nn::Shape{static_cast<int64_t>(all.size() / 3), 3});
+  std::copy(all.begin(), all.end(), b.points.data());
   return b;
 }
 
@@ -114,17 +129,18 @@ std::vector<DetectorEpoch> train_detector(nn::PointNet& model, const std::vector
   TrainingLog<DetectorEpoch> log(cfg.out_dir, detector_curves());
   log.resume(cfg.resume, store, adam, model.architecture(), "detector");
   const int start_epoch = log.start_epoch();
-  const nn::NllOptions loss_opt = training_loss(cfg.class_weights ? inverse_frequency_weights(train) : std::vector<float>{});
+  const nn::NllOptions loss_opt =
+      training_loss(cfg.class_weights ? inverse_frequency_weights(train, cfg.class_balance) : std::vector<float>{});
 
-  const size_t nbatches = (train.size() + cfg.batch - 1) / cfg.batch;
+  const size_t nbatches = cfg.steps_per_epoch > 0 ? static_cast<size_t>(cfg.steps_per_epoch)
+                                                  : (train.size() + cfg.batch - 1) / cfg.batch;
+  const size_t draws = cfg.steps_per_epoch > 0 ? nbatches * cfg.batch : train.size();
   nn::Tape tape;
   for (int epoch = start_epoch; epoch < cfg.epochs; ++epoch) {
     // Each epoch's shuffle and augmentation depend on (seed, epoch) alone, so
     // a resumed run sees exactly the batches of an uninterrupted one.
     nn::Rng rng(cfg.seed * 1000003ull + static_cast<uint64_t>(epoch));
-    std::vector<size_t> order(train.size());
-    for (size_t i = 0; i < order.size(); ++i) order[i] = i;
-    for (size_t i = order.size(); i > 1; --i) std::swap(order[i - 1], order[rng.below(i)]);
+    const std::vector<size_t> order = epoch_order(train, cfg, draws, rng);
     adam.set_lr(nn::exponential_lr(cfg.lr, cfg.lr_decay, epoch));
 
     ProgressBar bar("epoch " + std::to_string(epoch + 1) + "/" + std::to_string(cfg.epochs),
@@ -132,8 +148,8 @@ std::vector<DetectorEpoch> train_detector(nn::PointNet& model, const std::vector
     double loss_sum = 0;
     int64_t correct = 0, seen = 0;
     for (size_t bi = 0; bi < nbatches; ++bi) {
-      const size_t first = bi * cfg.batch, last = std::min(train.size(), first + cfg.batch);
-      ClusterBatch b = make_batch(train, order, first, last, cfg.random_yaw ? &rng : nullptr);
+      const size_t first = bi * cfg.batch, last = std::min(order.size(), first + cfg.batch);
+      ClusterBatch b = make_batch(train, order, first, last, cfg.augment ? &rng : nullptr, cfg.augmentation);
       store.zero_grad();
       nn::PointNet::Output out = model.forward(&tape, b.points, b.segment, static_cast<int64_t>(last - first));
       nn::Var loss = nn::cross_entropy(out.logits, b.labels, loss_opt);

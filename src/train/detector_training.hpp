@@ -1,27 +1,37 @@
 #pragma once
 // Training the single-scan classifier (PointNet with objectness pooling) on
-// labelled clusters: Eq. 5, mini-batches of clusters, Adam, exponential decay
-// of the learning rate per epoch, class weighting against imbalance, an
-// atomic checkpoint every epoch and exact resume.
+// labelled clusters: Eq. 5, mini-batches of clusters drawn class-balanced
+// (class_sampler.hpp), lidar-like augmentation (cluster_augment.hpp), Adam,
+// exponential decay of the learning rate per epoch, an atomic checkpoint
+// every epoch and exact resume.
 #include <cstdint>
 #include <functional>
 #include <string>
 #include <vector>
 
 #include "nn/models/pointnet.hpp"
+#include "train/cluster_augment.hpp"
 #include "train/synthetic_objects.hpp"
 
 namespace roctomap {
 
 struct DetectorTrainConfig {
-  // Optimisation (the paper: 20 epochs, lr 0.005, decay 0.95 per epoch).
+  // Optimisation (the paper: 20 epochs, lr 0.005, decay 0.95 per epoch; with
+  // He initialisation lr 0.005 overshoots on a few hundred real clusters).
   int epochs = 20;
-  float lr = 0.005f;
+  float lr = 0.001f;
   float lr_decay = 0.95f;
   int batch = 32;              // clusters per mini-batch
   float clip_grad_norm = 0.0f; // 0: off
-  bool class_weights = true;   // inverse-frequency weights in the loss
-  bool random_yaw = true;      // augmentation about z
+  // Against class imbalance: batches drawn with p(class) ∝ n^(1 - class_balance)
+  // (0: the natural mix, each cluster once an epoch in a shuffled order; 1:
+  // every class equally often), and/or inverse-frequency weights in the loss
+  // (of the drawn mix).
+  float class_balance = 0.5f;
+  bool class_weights = false;
+  int steps_per_epoch = 40;    // mini-batches an epoch; 0: one pass over the clusters
+  bool augment = true;         // off: clusters only centred
+  ClusterAugmentConfig augmentation;
   uint64_t seed = 1;
   // Output: DIR/checkpoint.h5 (every epoch), DIR/detector.h5 (final),
   // DIR/metrics.csv (one row per epoch), DIR/loss.png and DIR/accuracy.png.
@@ -59,13 +69,14 @@ std::vector<DetectorEpoch> train_detector(nn::PointNet& model, const std::vector
                                           const DetectorTrainConfig& cfg);
 
 // Packs clusters [first, last) of `set` (in `order`) into one batch:
-// centred points [N, 3], segment ids and labels.
+// centred points [N, 3], segment ids and labels; augmented when `rng` is given.
 struct ClusterBatch {
   nn::Tensor points;
   std::vector<int32_t> segment;
   std::vector<int32_t> labels;
 };
 ClusterBatch make_batch(const std::vector<ObjectSample>& set, const std::vector<size_t>& order,
-                        size_t first, size_t last, nn::Rng* yaw_rng);
+                        size_t first, size_t last, nn::Rng* rng = nullptr,
+                        const ClusterAugmentConfig& augmentation = {});
 
 }  // namespace roctomap

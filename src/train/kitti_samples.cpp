@@ -3,6 +3,7 @@
 #include "data/hdl32.hpp"
 #include "data/kitti_object.hpp"
 #include "core/classes.hpp"
+#include "train/mapping_samples.hpp"
 
 namespace roctomap {
 namespace {
@@ -51,29 +52,45 @@ std::vector<ObjectSample> kitti_object_samples(const std::string& training_dir, 
       kept.resize(frame.scan.size());
       for (size_t k = 0; k < kept.size(); ++k) kept[k] = static_cast<int32_t>(k);
     }
-    // Objects.
-    std::vector<std::vector<int32_t>> per_box(frame.boxes.size());
-    for (size_t k = 0; k < kept.size(); ++k)
-      if (box_of[kept[k]] >= 0) per_box[box_of[kept[k]]].push_back(static_cast<int32_t>(k));
-    for (size_t b = 0; b < per_box.size(); ++b) {
-      if (static_cast<int>(per_box[b].size()) < config.min_object_points) continue;
-      out.push_back(take(scan, per_box[b], frame.box_class[b], config.max_points, rng));
-      out.back().source = index;
-      ++st.samples_per_class[frame.box_class[b]];
+    const bool boxes = config.samples != KittiSamples::Clusters;
+    const bool clusters = config.samples != KittiSamples::Boxes;
+    if (boxes) {
+      // Objects: the points of each box.
+      std::vector<std::vector<int32_t>> per_box(frame.boxes.size());
+      for (size_t k = 0; k < kept.size(); ++k)
+        if (box_of[kept[k]] >= 0) per_box[box_of[kept[k]]].push_back(static_cast<int32_t>(k));
+      for (size_t b = 0; b < per_box.size(); ++b) {
+        if (static_cast<int>(per_box[b].size()) < config.min_object_points) continue;
+        out.push_back(take(scan, per_box[b], frame.box_class[b], config.max_points, rng));
+        out.back().source = index;
+        ++st.samples_per_class[frame.box_class[b]];
+      }
     }
-    // Background: clusters made only of background points.
     const std::vector<uint8_t> ground = mapping::ground_mask(scan, config.ground);
     for (const mapping::Cluster& c : mapping::cluster_scan(scan, ground, config.clusters)) {
-      bool all_background = static_cast<int>(c.indices.size()) >= config.min_background_points;
-      for (size_t i = 0; all_background && i < c.indices.size(); ++i)
-        all_background = scan.label[c.indices[i]] == kBackground;
-      if (!all_background) {
+      int label = kIgnoreLabel;
+      if (clusters) {
+        // Every class by the majority of the cluster's points.
+        label = majority_label(scan.label, c.indices);
+        if (label != kIgnoreLabel && label != kBackground &&
+            static_cast<int>(c.indices.size()) < config.min_object_points)
+          label = kIgnoreLabel;
+      } else {
+        // Background only: clusters made only of background points.
+        bool all_background = true;
+        for (size_t i = 0; all_background && i < c.indices.size(); ++i)
+          all_background = scan.label[c.indices[i]] == kBackground;
+        if (all_background) label = kBackground;
+      }
+      if (label == kBackground && static_cast<int>(c.indices.size()) < config.min_background_points)
+        label = kIgnoreLabel;
+      if (label == kIgnoreLabel) {
         ++st.skipped_clusters;
         continue;
       }
-      out.push_back(take(scan, c.indices, kBackground, config.max_points, rng));
+      out.push_back(take(scan, c.indices, label, config.max_points, rng));
       out.back().source = index;
-      ++st.samples_per_class[kBackground];
+      ++st.samples_per_class[label];
     }
     ++st.frames;
   }

@@ -17,7 +17,21 @@
 
 namespace roctomap {
 
+// Where the samples come from:
+//  - Boxes: objects are the points inside each Car / Pedestrian / Cyclist box,
+//    background the clusters made only of background points;
+//  - Clusters: the detector's own clusters (ground removed, adaptive
+//    clustering), each labelled by the majority of its points' labels (a
+//    box's class inside it, do-not-care near boxes, outside the camera's view
+//    and for the other classes, background elsewhere); clusters without a
+//    strict majority are skipped. What the run-time detector sees, and how
+//    `eval detector --kitti` scores.
+//  - ClustersAndBoxes: both, the box samples as extra views of the objects
+//    (training only).
+enum class KittiSamples { Boxes, Clusters, ClustersAndBoxes };
+
 struct KittiSampleConfig {
+  KittiSamples samples = KittiSamples::Clusters;
   bool to_hdl32 = true;          // convert the HDL-64E scans to HDL-32E rings first
   int min_object_points = 10;    // boxes with fewer points are skipped
   int min_background_points = 10;
@@ -29,7 +43,7 @@ struct KittiSampleConfig {
 struct KittiSampleStats {
   int frames = 0;
   std::vector<int64_t> samples_per_class = std::vector<int64_t>(4, 0);
-  int64_t skipped_clusters = 0;  // clusters touching objects or ignore regions
+  int64_t skipped_clusters = 0;  // Boxes: clusters touching objects or ignore regions; Clusters: without majority
 };
 
 // Samples from every frame of TRAINING_DIR (velodyne/, label_2/, calib/).

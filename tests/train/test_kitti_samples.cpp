@@ -15,7 +15,9 @@ using namespace roctomap;
 TEST(KittiSamples, ObjectsFromBoxesBackgroundFromCleanClusters) {
   SKIP_WITHOUT_KITTI();
   KittiSampleStats st;
-  const std::vector<ObjectSample> samples = kitti_object_samples(roctomap::testing::kKittiTraining, {}, 1, 0, &st);
+  KittiSampleConfig cfg;
+  cfg.samples = KittiSamples::Boxes;
+  const std::vector<ObjectSample> samples = kitti_object_samples(roctomap::testing::kKittiTraining, cfg, 1, 0, &st);
   std::printf("frames %d: background %ld car %ld pedestrian %ld cyclist %ld (skipped clusters %ld)\n", st.frames,
               static_cast<long>(st.samples_per_class[0]), static_cast<long>(st.samples_per_class[1]),
               static_cast<long>(st.samples_per_class[2]), static_cast<long>(st.samples_per_class[3]),
@@ -39,4 +41,37 @@ TEST(KittiSamples, ObjectsFromBoxesBackgroundFromCleanClusters) {
     EXPECT_GE(s.points.size() / 3, 10u);
     EXPECT_LE(s.points.size() / 3, 512u);
   }
+}
+
+// The run-time view: the detector's clusters, each labelled by the majority
+// of its points. Every object cluster lies mostly inside a box of its class,
+// there are no more object clusters than boxes can explain by splitting, and
+// the clusters-and-boxes set is the union of the two sets.
+TEST(KittiSamples, ClustersLabelledByMajority) {
+  SKIP_WITHOUT_KITTI();
+  KittiSampleStats boxes_st, clusters_st, both_st;
+  KittiSampleConfig cfg;
+  cfg.samples = KittiSamples::Boxes;
+  const auto boxes = kitti_object_samples(roctomap::testing::kKittiTraining, cfg, 1, 0, &boxes_st);
+  cfg.samples = KittiSamples::Clusters;
+  const auto clusters = kitti_object_samples(roctomap::testing::kKittiTraining, cfg, 1, 0, &clusters_st);
+  cfg.samples = KittiSamples::ClustersAndBoxes;
+  const auto both = kitti_object_samples(roctomap::testing::kKittiTraining, cfg, 1, 0, &both_st);
+  std::printf("clusters: background %ld car %ld pedestrian %ld cyclist %ld (skipped %ld)\n",
+              static_cast<long>(clusters_st.samples_per_class[0]), static_cast<long>(clusters_st.samples_per_class[1]),
+              static_cast<long>(clusters_st.samples_per_class[2]), static_cast<long>(clusters_st.samples_per_class[3]),
+              static_cast<long>(clusters_st.skipped_clusters));
+  EXPECT_EQ(both.size(), boxes.size() - boxes_st.samples_per_class[kBackground] + clusters.size());
+  for (int c = kCar; c <= kCyclist; ++c) {
+    // A box's points form one cluster or a few (a car split by occlusion);
+    // a far object may be in no cluster of 10 points.
+    EXPECT_GT(clusters_st.samples_per_class[c], 0) << class_names()[c];
+    EXPECT_LE(clusters_st.samples_per_class[c], 2 * boxes_st.samples_per_class[c]) << class_names()[c];
+    EXPECT_EQ(both_st.samples_per_class[c], boxes_st.samples_per_class[c] + clusters_st.samples_per_class[c]);
+  }
+  // Majority labelling keeps the clean background clusters and adds those
+  // with a few do-not-care points.
+  EXPECT_GE(clusters_st.samples_per_class[kBackground], boxes_st.samples_per_class[kBackground]);
+  // Every sample has the minimum number of points.
+  for (const ObjectSample& s : clusters) ASSERT_GE(s.points.size() / 3, 10u);
 }

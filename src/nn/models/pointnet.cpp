@@ -33,8 +33,12 @@ PointNet::PointNet(ParamStore& store, const PointNetConfig& config)
 }
 
 void PointNet::init(Rng& rng) {
-  point_mlp_.init(store_, rng);
-  object_mlp_.init(store_, rng);
+  // He initialisation for the seven ReLU layers: with PyTorch's default the
+  // activations (and the gradients back to the point MLP) shrink about
+  // 0.4x a layer, and without batch normalisation the net barely moves from
+  // its prior on a few hundred clusters.
+  point_mlp_.init_relu(store_, rng);
+  object_mlp_.init_relu(store_, rng);
   classifier_.init(store_, rng);
 }
 

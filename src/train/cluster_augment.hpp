@@ -1,0 +1,34 @@
+#pragma once
+// What a lidar does to an object between two scans, applied to a training
+// cluster (points in the sensor frame): it is seen from another bearing
+// (rotation about z), it is a slightly different object (scaling), the range
+// noise differs (jitter), some returns are lost (point dropout), and
+// something between the sensor and the object hides part of it (occlusion:
+// an azimuth wedge of the cluster, as seen from the sensor, goes missing).
+// The result is centred on its centroid, the detector's input normalisation.
+#include <vector>
+
+#include "nn/rng.hpp"
+
+namespace roctomap {
+
+struct ClusterAugmentConfig {
+  bool yaw = true;              // uniform rotation about the centroid's z axis
+  float scale_min = 0.9f;       // uniform scaling of x, y, z about the centroid
+  float scale_max = 1.1f;
+  float jitter_sigma = 0.01f;   // m, Gaussian per coordinate, clipped at 3 sigma
+  float dropout_max = 0.4f;     // a fraction in [0, dropout_max] of the points is dropped
+  float occlusion_prob = 0.3f;  // chance that a wedge is cut out
+  float occlusion_max = 0.5f;   // at most this fraction of the cluster's azimuth span
+  int min_points = 8;           // dropout and occlusion never leave fewer
+};
+
+// No change but centring: what evaluation and the plain (no --augment) run see.
+ClusterAugmentConfig no_augmentation();
+
+// `out` = the augmented, centred copy of `points` ([n, 3], sensor frame).
+// `out` is reused: no allocation once it has grown.
+void augment_cluster(const std::vector<float>& points, const ClusterAugmentConfig& cfg, nn::Rng& rng,
+                     std::vector<float>& out);
+
+}  // namespace roctomap

@@ -1,0 +1,162 @@
+// Lidar-like augmentation of a training cluster: centred output, the
+// rotation is about z only and keeps distances, scaling within its range,
+// dropout and occlusion never leave fewer than min_points, occlusion removes
+// one contiguous azimuth wedge as seen from the sensor, and nothing changes
+// but centring without augmentation.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+
+#include "train/cluster_augment.hpp"
+#include "train/synthetic_objects.hpp"
+
+using namespace roctomap;
+
+namespace {
+
+// A 4 x 2 x 1.5 m box surface 10 m ahead: a grid of 200 points on the side
+// facing the sensor (x = 8) and 100 on the top.
+std::vector<float> box_cluster() {
+  std::vector<float> p;
+  for (int i = 0; i < 20; ++i)
+    for (int k = 0; k < 10; ++k) p.insert(p.end(), {8.0f, -1.0f + 0.1f * i, 0.15f * k});
+  for (int i = 0; i < 10; ++i)
+    for (int k = 0; k < 10; ++k) p.insert(p.end(), {8.0f + 0.4f * i, -1.0f + 0.2f * k, 1.5f});
+  return p;
+}
+
+std::array<double, 3> centroid(const std::vector<float>& p) {
+  std::array<double, 3> c{0, 0, 0};
+  for (size_t i = 0; i < p.size(); ++i) c[i % 3] += p[i];
+  for (double& v : c) v /= static_cast<double>(p.size() / 3);
+  return c;
+}
+
+double radius(const std::vector<float>& p, size_t i) {
+  return std::sqrt(p[3 * i] * p[3 * i] + p[3 * i + 1] * p[3 * i + 1]);
+}
+
+}  // namespace
+
+TEST(ClusterAugment, OffOnlyCentres) {
+  const auto in = box_cluster();
+  std::vector<float> want = in, out;
+  centre_points(want);
+  nn::Rng rng(1);
+  augment_cluster(in, no_augmentation(), rng, out);
+  EXPECT_EQ(out, want);
+}
+
+TEST(ClusterAugment, YawKeepsHeightAndHorizontalRadius) {
+  const auto in = box_cluster();
+  std::vector<float> centred = in, out;
+  centre_points(centred);
+  ClusterAugmentConfig cfg = no_augmentation();
+  cfg.yaw = true;
+  nn::Rng rng(2);
+  augment_cluster(in, cfg, rng, out);
+  ASSERT_EQ(out.size(), centred.size());
+  bool moved = false;
+  for (size_t i = 0; i < out.size() / 3; ++i) {
+    EXPECT_NEAR(out[3 * i + 2], centred[3 * i + 2], 1e-5);
+    EXPECT_NEAR(radius(out, i), radius(centred, i), 1e-4);
+    moved |= std::abs(out[3 * i] - centred[3 * i]) > 1e-3f;
+  }
+  EXPECT_TRUE(moved);
+}
+
+TEST(ClusterAugment, ScalingWithinItsRange) {
+  const auto in = box_cluster();
+  std::vector<float> centred = in, out;
+  centre_points(centred);
+  ClusterAugmentConfig cfg = no_augmentation();
+  cfg.scale_min = 0.8f, cfg.scale_max = 1.2f;
+  nn::Rng rng(3);
+  for (int trial = 0; trial < 20; ++trial) {
+    augment_cluster(in, cfg, rng, out);
+    const float s = out[0] / centred[0];
+    EXPECT_GE(s, 0.8f - 1e-5f);
+    EXPECT_LE(s, 1.2f + 1e-5f);
+    for (size_t i = 0; i < out.size(); ++i) EXPECT_NEAR(out[i], s * centred[i], 1e-4);
+  }
+}
+
+TEST(ClusterAugment, CentredEvenAfterDropoutAndOcclusion) {
+  const auto in = box_cluster();
+  std::vector<float> out;
+  ClusterAugmentConfig cfg;  // everything on
+  cfg.occlusion_prob = 1.0f;
+  cfg.jitter_sigma = 0.0f;
+  nn::Rng rng(4);
+  for (int trial = 0; trial < 50; ++trial) {
+    augment_cluster(in, cfg, rng, out);
+    ASSERT_GE(out.size() / 3, static_cast<size_t>(cfg.min_points));
+    EXPECT_LT(out.size(), in.size());
+    for (double c : centroid(out)) EXPECT_NEAR(c, 0.0, 1e-4);
+  }
+}
+
+TEST(ClusterAugment, OcclusionCutsOneAzimuthWedge) {
+  const auto in = box_cluster();
+  std::vector<float> out;
+  ClusterAugmentConfig cfg = no_augmentation();
+  cfg.occlusion_prob = 1.0f;
+  cfg.occlusion_max = 0.5f;
+  nn::Rng rng(5);
+  for (int trial = 0; trial < 20; ++trial) {
+    augment_cluster(in, cfg, rng, out);
+    const size_t n = in.size() / 3, m = out.size() / 3;
+    ASSERT_LT(m, n);
+    std::vector<double> azimuth(n);
+    for (size_t i = 0; i < n; ++i) azimuth[i] = std::atan2(in[3 * i + 1], in[3 * i]);
+    // The output is the kept input points in order, shifted by their
+    // centroid: find the shift from the first output point by trying every
+    // input point (the grid's points are distinct).
+    size_t kept_first = n;
+    for (size_t i = 0; i < n && kept_first == n; ++i) {
+      const double dx = in[3 * i] - out[0], dy = in[3 * i + 1] - out[1], dz = in[3 * i + 2] - out[2];
+      size_t j = 0;
+      for (size_t k = 0; k < n && j < m; ++k) {
+        if (std::abs(in[3 * k] - out[3 * j] - dx) < 1e-4 && std::abs(in[3 * k + 1] - out[3 * j + 1] - dy) < 1e-4 &&
+            std::abs(in[3 * k + 2] - out[3 * j + 2] - dz) < 1e-4)
+          ++j;
+      }
+      if (j == m) kept_first = i;
+    }
+    ASSERT_LT(kept_first, n) << "output is not an ordered subset of the shifted input";
+    const double dx = in[3 * kept_first] - out[0], dy = in[3 * kept_first + 1] - out[1],
+                 dz = in[3 * kept_first + 2] - out[2];
+    std::vector<bool> kept(n, false);
+    for (size_t k = 0, j = 0; k < n && j < m; ++k)
+      if (std::abs(in[3 * k] - out[3 * j] - dx) < 1e-4 && std::abs(in[3 * k + 1] - out[3 * j + 1] - dy) < 1e-4 &&
+          std::abs(in[3 * k + 2] - out[3 * j + 2] - dz) < 1e-4)
+        kept[k] = true, ++j;
+    // The removed points' azimuths form an interval that holds no kept point.
+    double lo = 1e9, hi = -1e9;
+    for (size_t i = 0; i < n; ++i)
+      if (!kept[i]) lo = std::min(lo, azimuth[i]), hi = std::max(hi, azimuth[i]);
+    for (size_t i = 0; i < n; ++i)
+      if (kept[i]) {
+        EXPECT_FALSE(azimuth[i] > lo && azimuth[i] < hi) << "kept point inside the cut wedge";
+      }
+    const double span = *std::max_element(azimuth.begin(), azimuth.end()) -
+                        *std::min_element(azimuth.begin(), azimuth.end());
+    EXPECT_LE(hi - lo, 0.5 * span + 1e-6);
+  }
+}
+
+TEST(ClusterAugment, NeverBelowMinPoints) {
+  std::vector<float> tiny;
+  for (int i = 0; i < 10; ++i) tiny.insert(tiny.end(), {10.0f, 0.05f * i, 0.0f});
+  ClusterAugmentConfig cfg;
+  cfg.dropout_max = 0.99f;
+  cfg.occlusion_prob = 1.0f;
+  cfg.min_points = 8;
+  nn::Rng rng(6);
+  std::vector<float> out;
+  for (int trial = 0; trial < 100; ++trial) {
+    augment_cluster(tiny, cfg, rng, out);
+    EXPECT_GE(out.size() / 3, 8u);
+  }
+}
