@@ -17,6 +17,11 @@ PACKAGES=(
   libcli11-dev libyaml-cpp-dev nlohmann-json3-dev libspdlog-dev libfmt-dev
   # images (maps, curves)
   libpng-dev
+  # ROS 1 bags (roctomap import bag): rosbag and the message types it reads,
+  # tf2 for lookups; rosbag's headers also need Debian's (ROS 2) pluginlib and
+  # its utility headers (src/data/rosbag/CMakeLists.txt)
+  librosbag-dev libsensor-msgs-dev libnav-msgs-dev libtf2-msgs-dev libgeometry-msgs-dev libtf2-dev
+  pluginlib-dev librcpputils-dev libament-index-cpp-dev
   # tests
   googletest libgtest-dev libgmock-dev
   # fuzzing (libFuzzer) and ThreadSanitizer with OpenMP (Archer)

@@ -8,6 +8,7 @@ if(ROCTOMAP_TSAN)
   set(ROCTOMAP_TEST_LIBS roctomap_nn)
 else()
   file(GLOB ROCTOMAP_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*/test_*.cpp)
+  list(FILTER ROCTOMAP_TEST_SOURCES EXCLUDE REGEX "/rosbag/")  # below, with the ROS libraries
   set(ROCTOMAP_TEST_LIBS roctomap_pipeline roctomap_mapping roctomap_nn roctomap_train roctomap_data roctomap_sim roctomap_core)
 endif()
 foreach(src ${ROCTOMAP_TEST_SOURCES})
@@ -33,6 +34,25 @@ endif()
 
 if(ROCTOMAP_TSAN)
   return()  # the engine's unit tests only
+endif()
+
+# The bag importer: test bags written with the rosbag API (a C++17 helper, as
+# ROS 1's message headers need) and read back through `roctomap import bag`'s job.
+if(TARGET roctomap_rosbag)
+  add_library(roctomap_test_bag_writer STATIC rosbag/bag_writer.cpp)
+  set_target_properties(roctomap_test_bag_writer PROPERTIES CXX_STANDARD 17)
+  target_include_directories(roctomap_test_bag_writer SYSTEM PRIVATE ${ROCTOMAP_ROS_INCLUDE_DIRS})
+  target_include_directories(roctomap_test_bag_writer PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+  target_link_libraries(roctomap_test_bag_writer PUBLIC roctomap_data PRIVATE ${ROCTOMAP_ROS_LIBRARIES})
+  add_executable(test_bag_import rosbag/test_bag_import.cpp)
+  target_link_libraries(test_bag_import PRIVATE roctomap_test_bag_writer roctomap_rosbag ${ROCTOMAP_TEST_LIBS}
+                        GTest::gtest GTest::gtest_main)
+  target_include_directories(test_bag_import PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  target_compile_definitions(test_bag_import PRIVATE ROCTOMAP_SHARED_DATA_DIR="${PROJECT_SOURCE_DIR}/../shared/data")
+  add_executable(make_test_bag rosbag/make_test_bag.cpp)
+  target_link_libraries(make_test_bag PRIVATE roctomap_test_bag_writer roctomap_data)
+  gtest_discover_tests(test_bag_import WORKING_DIRECTORY ${PROJECT_SOURCE_DIR} DISCOVERY_TIMEOUT 60
+                       PROPERTIES ENVIRONMENT "OMP_WAIT_POLICY=PASSIVE")
 endif()
 
 # Python tests (PyTorch references); each script is one CTest test.
@@ -69,8 +89,16 @@ set_tests_properties(cli_smoke_eval_detector PROPERTIES ENVIRONMENT "OMP_WAIT_PO
 add_test(NAME cli_crash_resume_train COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/crash_resume_train.sh $<TARGET_FILE:roctomap> 3)
 add_test(NAME cli_crash_resume_train_fusion COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/crash_resume_train.sh $<TARGET_FILE:roctomap> 3 fusion)
 set_tests_properties(cli_crash_resume_train cli_crash_resume_train_fusion PROPERTIES ENVIRONMENT "OMP_WAIT_POLICY=PASSIVE")
-add_test(NAME cli_bad_input COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/bad_input.sh $<TARGET_FILE:roctomap>)
+# With the ROS libraries, bad_input.sh also breaks bags (written by make_test_bag).
+if(TARGET make_test_bag)
+  add_test(NAME cli_bad_input COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/bad_input.sh $<TARGET_FILE:roctomap> $<TARGET_FILE:make_test_bag>)
+else()
+  add_test(NAME cli_bad_input COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/bad_input.sh $<TARGET_FILE:roctomap>)
+endif()
 add_test(NAME cli_experiment_tiny COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/experiment_tiny.sh $<TARGET_FILE:roctomap>)
 set_tests_properties(cli_bad_input cli_experiment_tiny PROPERTIES ENVIRONMENT "OMP_WAIT_POLICY=PASSIVE" TIMEOUT 900)
+add_test(NAME cli_import_map COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/import_map.sh $<TARGET_FILE:roctomap>
+         ${PROJECT_SOURCE_DIR}/../shared/data/kitti_raw/2011_09_26/2011_09_26_drive_0001_sync)
+set_tests_properties(cli_import_map PROPERTIES ENVIRONMENT "OMP_WAIT_POLICY=PASSIVE" SKIP_RETURN_CODE 77 TIMEOUT 300)
 add_test(NAME cli_crash_resume_infer COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/crash_resume_infer.sh $<TARGET_FILE:roctomap> 3)
 set_tests_properties(cli_crash_resume_infer PROPERTIES ENVIRONMENT "OMP_WAIT_POLICY=PASSIVE" TIMEOUT 600)

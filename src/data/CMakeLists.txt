@@ -8,3 +8,4 @@ target_link_libraries(roctomap_data PUBLIC roctomap_nn Eigen3::Eigen roctomap_op
                       PRIVATE ${PCL_LIBRARIES})
 target_include_directories(roctomap_data PRIVATE ${PCL_INCLUDE_DIRS})
 target_compile_definitions(roctomap_data PRIVATE ${PCL_DEFINITIONS})
+add_subdirectory(rosbag)

@@ -1,5 +1,6 @@
 #include "data/kitti_raw.hpp"
 
+#include <Eigen/SVD>
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -38,7 +39,12 @@ Pose read_raw_rigid_calib(const std::string& path) {
   const auto calib = read_kitti_calib(path);
   const std::vector<double>& R = calib_entry(calib, "R", 9, path);
   const std::vector<double>& T = calib_entry(calib, "T", 3, path);
-  return pose_from_3x4({R[0], R[1], R[2], T[0], R[3], R[4], R[5], T[1], R[6], R[7], R[8], T[2]}, path, "R");
+  Pose pose = pose_from_3x4({R[0], R[1], R[2], T[0], R[3], R[4], R[5], T[1], R[6], R[7], R[8], T[2]}, path, "R");
+  // The files print 7 digits, so R^T R is I only to about 1e-7; the nearest
+  // rotation makes inverses exact (Isometry3d inverts by transposing).
+  const Eigen::JacobiSVD<Eigen::Matrix3d> svd(pose.linear(), Eigen::ComputeFullU | Eigen::ComputeFullV);
+  pose.linear() = svd.matrixU() * svd.matrixV().transpose();
+  return pose;
 }
 
 std::vector<double> read_raw_timestamps(const std::string& path) {
@@ -104,7 +110,8 @@ KittiRawDrive KittiRawDrive::open(const std::string& day_dir, const std::string&
 
   d.T_velo_imu_ = read_raw_rigid_calib((fs::path(day_dir) / "calib_imu_to_velo.txt").string());
   const fs::path oxts = drive / "oxts" / "data";
-  d.poses_ = oxts_to_velo_poses(read_oxts_dir(oxts.string()), d.T_velo_imu_);
+  d.records_ = read_oxts_dir(oxts.string());
+  d.poses_ = oxts_to_velo_poses(d.records_, d.T_velo_imu_);
   if (d.poses_.size() < frames_needed)
     throw DataError(oxts.string(), "has " + std::to_string(d.poses_.size()) + " oxts records for scans up to frame " +
                                        std::to_string(frames_needed - 1));
@@ -117,6 +124,14 @@ KittiRawDrive KittiRawDrive::open(const std::string& day_dir, const std::string&
   const fs::path xml = drive / "tracklet_labels.xml";
   d.has_tracklets_ = fs::exists(xml);
   if (d.has_tracklets_) d.tracklets_ = read_tracklets(xml.string());
+  for (size_t k = 0; k < d.tracklets_.size(); ++k) {
+    const Tracklet& t = d.tracklets_[k];
+    if (t.first_frame < 0 || (!t.poses.empty() && static_cast<size_t>(t.last_frame()) >= d.poses_.size()))
+      throw DataError(xml.string(), "tracklet " + std::to_string(k) + " (" + t.type + ") has poses for frames " +
+                                        std::to_string(t.first_frame) + ".." + std::to_string(t.last_frame()) +
+                                        ", but the drive has only " + std::to_string(d.poses_.size()) + " frames (oxts records in " +
+                                        oxts.string() + ")");
+  }
   return d;
 }
 

@@ -13,6 +13,7 @@
 #include <string>
 #include <vector>
 
+#include "data/oxts.hpp"
 #include "data/tracklets.hpp"
 #include "data/types.hpp"
 
@@ -21,8 +22,10 @@ namespace roctomap::data {
 class KittiRawDrive {
  public:
   // DataError naming the file for a missing folder or calibration, fewer
-  // oxts records or timestamps than the highest scan frame needs, or any
-  // malformed file. Without tracklet_labels.xml the scans are unlabelled.
+  // oxts records or timestamps than the highest scan frame needs, a
+  // tracklet with poses for frames the drive does not have (past its last
+  // oxts record), or any malformed file. Without tracklet_labels.xml the
+  // scans are unlabelled.
   static KittiRawDrive open(const std::string& day_dir, const std::string& drive_name);
 
   size_t size() const { return scan_paths_.size(); }  // scans present
@@ -41,10 +44,14 @@ class KittiRawDrive {
   bool has_labels() const { return has_tracklets_; }
   const std::vector<Tracklet>& tracklets() const { return tracklets_; }
   const Pose& velo_from_imu() const { return T_velo_imu_; }
+  // Every oxts record of the drive (frame order), for conversions in another
+  // world frame (world_frame.hpp).
+  const std::vector<OxtsRecord>& oxts_records() const { return records_; }
 
  private:
   std::vector<std::string> scan_paths_;
   std::vector<int64_t> frames_;
+  std::vector<OxtsRecord> records_;  // per frame
   std::vector<Pose> poses_;    // per oxts record (frame)
   std::vector<double> times_;  // per timestamp (frame)
   std::vector<Tracklet> tracklets_;
@@ -52,7 +59,9 @@ class KittiRawDrive {
   Pose T_velo_imu_ = Pose::Identity();
 };
 
-// "R: 9 numbers" and "T: 3 numbers" of a raw calib file as a transform.
+// "R: 9 numbers" and "T: 3 numbers" of a raw calib file as a transform, R
+// replaced by the nearest rotation (SVD; the files' 7 digits leave R^T R - I
+// at about 1e-7, which inverses by transposition would carry into poses).
 Pose read_raw_rigid_calib(const std::string& path);
 
 // Text timestamps, one per line, as seconds since 1970-01-01 (read as UTC);

@@ -42,24 +42,34 @@ std::vector<OxtsRecord> read_oxts_dir(const std::string& dir) {
   return records;
 }
 
-std::vector<Pose> oxts_to_imu_poses(const std::vector<OxtsRecord>& records) {
-  std::vector<Pose> poses;
-  if (records.empty()) return poses;
+namespace {
+
+// The pose of a record in the Mercator frame of scale s.
+Pose mercator_pose(const OxtsRecord& r, double scale) {
   constexpr double er = 6378137.0;  // earth radius (approx.) in metres
-  const double scale = std::cos(records[0].lat * M_PI / 180.0);
-  Pose first_inv = Pose::Identity();
-  for (size_t i = 0; i < records.size(); ++i) {
-    const OxtsRecord& r = records[i];
-    Pose T = Pose::Identity();
-    T.translation() << scale * er * r.lon * M_PI / 180.0, scale * er * std::log(std::tan((90.0 + r.lat) * M_PI / 360.0)),
-        r.alt;
-    T.linear() = (Eigen::AngleAxisd(r.yaw, Eigen::Vector3d::UnitZ()) * Eigen::AngleAxisd(r.pitch, Eigen::Vector3d::UnitY()) *
-                  Eigen::AngleAxisd(r.roll, Eigen::Vector3d::UnitX()))
-                     .toRotationMatrix();
-    if (i == 0) first_inv = T.inverse();
-    poses.push_back(first_inv * T);
-  }
+  Pose T = Pose::Identity();
+  T.translation() << scale * er * r.lon * M_PI / 180.0, scale * er * std::log(std::tan((90.0 + r.lat) * M_PI / 360.0)), r.alt;
+  T.linear() = (Eigen::AngleAxisd(r.yaw, Eigen::Vector3d::UnitZ()) * Eigen::AngleAxisd(r.pitch, Eigen::Vector3d::UnitY()) *
+                Eigen::AngleAxisd(r.roll, Eigen::Vector3d::UnitX()))
+                   .toRotationMatrix();
+  return T;
+}
+
+}  // namespace
+
+OxtsOrigin oxts_origin(const OxtsRecord& first) { return {first, std::cos(first.lat * M_PI / 180.0)}; }
+
+std::vector<Pose> oxts_to_imu_poses(const std::vector<OxtsRecord>& records, const OxtsOrigin& origin) {
+  const Pose origin_inv = mercator_pose(origin.record, origin.mercator_scale).inverse();
+  std::vector<Pose> poses;
+  poses.reserve(records.size());
+  for (const OxtsRecord& r : records) poses.push_back(origin_inv * mercator_pose(r, origin.mercator_scale));
   return poses;
+}
+
+std::vector<Pose> oxts_to_imu_poses(const std::vector<OxtsRecord>& records) {
+  if (records.empty()) return {};
+  return oxts_to_imu_poses(records, oxts_origin(records[0]));
 }
 
 std::vector<Pose> oxts_to_velo_poses(const std::vector<OxtsRecord>& records, const Pose& T_velo_imu) {

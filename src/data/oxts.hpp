@@ -23,13 +23,24 @@ OxtsRecord read_oxts_record(const std::string& path);
 // names are not the frames 0, 1, ..., n-1.
 std::vector<OxtsRecord> read_oxts_dir(const std::string& dir);
 
-// IMU poses T_w_imu. Mercator with the scale s = cos(lat_0) of the first
-// record and er = 6378137 m:
+// Where the conversion's world frame lies: the IMU frame at one record (the
+// first of a drive, or the first imported day's first record, so that several
+// drives of one place share a world frame) and the Mercator scale.
+struct OxtsOrigin {
+  OxtsRecord record;
+  double mercator_scale = 1;  // cos(lat) of the record that fixed it
+};
+// The origin at `first`: its record and scale cos(first.lat).
+OxtsOrigin oxts_origin(const OxtsRecord& first);
+
+// IMU poses T_w_imu. Mercator with the origin's scale s and er = 6378137 m:
 //   t = (s er lon pi/180, s er log(tan((90 + lat) pi/360)), alt),
 //   R = Rz(yaw) Ry(pitch) Rx(roll);
-// then made relative to the first pose (the world frame is the first IMU
-// frame, so pose 0 is the identity).
+// then made relative to the origin's pose (the world frame is the IMU frame
+// at the origin's record). Without an origin, the first record's: pose 0 is
+// the identity.
 std::vector<Pose> oxts_to_imu_poses(const std::vector<OxtsRecord>& records);
+std::vector<Pose> oxts_to_imu_poses(const std::vector<OxtsRecord>& records, const OxtsOrigin& origin);
 
 // Velodyne poses T_w_velo = T_w_imu * T_velo_imu^-1, where T_velo_imu maps IMU
 // coordinates to Velodyne coordinates (calib_imu_to_velo.txt).

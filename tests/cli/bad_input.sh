@@ -2,9 +2,10 @@
 # The bad-input table of docs/bad-input.md, row by row, through the command
 # line: each bad input must end the command with a non-zero exit, a message
 # that names the file and the problem, and no partial output file.
-#   bad_input.sh ROCTOMAP_BINARY
+#   bad_input.sh ROCTOMAP_BINARY [MAKE_TEST_BAG]   (with make_test_bag: the bag rows too)
 set -uo pipefail
 bin="$1"
+make_bag="${2:-}"
 py=/usr/bin/python3
 work="$(mktemp -d)"
 trap 'rm -rf "$work"' EXIT
@@ -118,6 +119,61 @@ fresh; : > "$bin0"; : > "$work/d/sequences/01/labels/000000.label"
 if infer >/dev/null 2>&1; then echo "ok    empty scan: mapped (no observations)"; else echo "FAIL  empty scan was refused"; fails=$((fails + 1)); fi
 fresh; $py -c "import numpy as n,sys; n.array([3,1,0.5,0],n.float32).tofile(sys.argv[1]); n.array([10],n.uint32).tofile(sys.argv[2])" "$bin0" "$work/d/sequences/01/labels/000000.label"
 if infer >/dev/null 2>&1; then echo "ok    one-point scan: mapped"; else echo "FAIL  one-point scan was refused"; fails=$((fails + 1)); fi
+
+# roctomap import: bad recordings name the file (and topic or line) and leave
+# no day (nor its hidden temp folder) behind.
+raw="$(cd "$(dirname "$0")/../../.." && pwd)/shared/data/kitti_raw/2011_09_26"
+drive=2011_09_26_drive_0001_sync
+noday() {  # the row's day must not exist
+  if [ -e "$work/imp/sequences/01" ]; then echo "FAIL  $1: left a partial day"; fails=$((fails + 1)); fi
+}
+import_raw() { "$bin" --threads 1 import kitti-raw "$work/raw/$drive" --out "$work/imp" --day 01 --quiet; }
+fresh_raw() {  # a copy of the drive with 2 scans
+  rm -rf "$work/raw" "$work/imp"; mkdir -p "$work/raw/$drive/velodyne_points/data"
+  cp "$raw"/calib_*.txt "$work/raw/"; cp -r "$raw/$drive/oxts" "$raw/$drive/tracklet_labels.xml" "$work/raw/$drive/"
+  cp "$raw/$drive/velodyne_points/timestamps.txt" "$work/raw/$drive/velodyne_points/"
+  cp "$raw/$drive/velodyne_points/data/000000000"[01].bin "$work/raw/$drive/velodyne_points/data/"
+}
+if [ -d "$raw/$drive" ]; then
+  fresh_raw; rm -rf "$work/raw/$drive/oxts"
+  row "import kitti-raw: oxts missing" "oxts/data: oxts folder does not exist" -- import_raw; noday "oxts missing"
+  fresh_raw; echo "49.0 8.4 116.4" > "$work/raw/$drive/oxts/data/0000000001.txt"
+  row "import kitti-raw: short oxts record" "0000000001\.txt: expected 30 values, got 3" -- import_raw; noday "short oxts"
+  fresh_raw; rm "$work/raw/$drive/oxts/data/00000000"{5,6,7,8,9}?.txt "$work/raw/$drive/oxts/data/00000001"??.txt
+  row "import kitti-raw: tracklets for frames that do not exist" "tracklet_labels\.xml: tracklet [0-9]+ .*the drive has only 50 frames" -- import_raw; noday "tracklets"
+  fresh_raw; sed -i '1{h;d};2{G}' "$work/raw/$drive/velodyne_points/timestamps.txt"
+  row "import kitti-raw: times going backwards" "timestamps\.txt: line 2: time goes backwards" -- import_raw; noday "times backwards"
+  fresh_raw; import_raw >/dev/null 2>&1
+  row "import: day already exists" "sequences/01: day already exists" -- import_raw
+else
+  echo "skip  import kitti-raw rows: no KITTI raw drive at $raw"
+fi
+
+# import folder: times going backwards, and a times file that does not match the scans.
+rm -rf "$work/imp" "$work/scans"; mkdir -p "$work/scans"
+cp "$work/good/sequences/01/velodyne/"*.bin "$work/scans/"
+printf '1.0\n0.5\n' > "$work/times.txt"
+row "import folder: times going backwards" "times\.txt: line 2: time goes backwards" -- "$bin" import folder "$work/scans" --times "$work/times.txt" --out "$work/imp" --day 01
+printf '1.0\n' > "$work/times.txt"
+row "import folder: fewer times than scans" "times\.txt: has 1 times for 2 scans" -- "$bin" import folder "$work/scans" --times "$work/times.txt" --out "$work/imp" --day 01
+noday "import folder"
+
+# import bag (bags written with the rosbag API by make_test_bag).
+if [ -n "$make_bag" ] && [ -d "$raw/$drive" ]; then
+  import_bag() { "$bin" --threads 1 import bag "$work/rec.bag" --out "$work/imp" --day 01 --quiet "$@"; }
+  rm -rf "$work/imp"; "$make_bag" "$work/rec.bag" "$raw" "$drive" 2
+  row "import bag: topic not in the bag" "rec\.bag: topic /points is not in the bag \(topics: /odom" -- import_bag --cloud-topic /points
+  row "import bag: odometry topic of another type" "rec\.bag: topic /tf_static has type tf2_msgs/TFMessage, not nav_msgs/Odometry" -- import_bag --cloud-topic /velodyne_points --odom-topic /tf_static
+  "$make_bag" "$work/rec.bag" "$raw" "$drive" 2 no-z
+  row "import bag: cloud without x, y, z" "rec\.bag: topic /velodyne_points, message 1: point cloud has no x, y, z fields" -- import_bag --cloud-topic /velodyne_points
+  "$make_bag" "$work/rec.bag" "$raw" "$drive" 2 empty
+  row "import bag: empty cloud" "rec\.bag: topic /velodyne_points, message 1: empty cloud" -- import_bag --cloud-topic /velodyne_points --odom-topic /odom
+  "$make_bag" "$work/rec.bag" "$raw" "$drive" 2 backwards
+  row "import bag: times going backwards" "rec\.bag: topic /velodyne_points, message 1: stamp .* times go backwards" -- import_bag --cloud-topic /velodyne_points
+  noday "import bag"
+else
+  echo "skip  import bag rows: no make_test_bag (built with the ROS libraries) or no KITTI raw drive"
+fi
 
 [ $fails -eq 0 ] && echo "bad input: all rows ok" || echo "bad input: $fails row(s) failed"
 exit $fails
