@@ -89,16 +89,17 @@ set_tests_properties(cli_smoke_eval_detector PROPERTIES ENVIRONMENT "OMP_WAIT_PO
 add_test(NAME cli_crash_resume_train COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/crash_resume_train.sh $<TARGET_FILE:roctomap> 3)
 add_test(NAME cli_crash_resume_train_fusion COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/crash_resume_train.sh $<TARGET_FILE:roctomap> 3 fusion)
 set_tests_properties(cli_crash_resume_train cli_crash_resume_train_fusion PROPERTIES ENVIRONMENT "OMP_WAIT_POLICY=PASSIVE")
-# With the ROS libraries, bad_input.sh also breaks bags (written by make_test_bag).
+# With the ROS libraries, bad_input.sh and import_map.sh also write bags (make_test_bag).
+set(ROCTOMAP_MAKE_TEST_BAG "")
 if(TARGET make_test_bag)
-  add_test(NAME cli_bad_input COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/bad_input.sh $<TARGET_FILE:roctomap> $<TARGET_FILE:make_test_bag>)
-else()
-  add_test(NAME cli_bad_input COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/bad_input.sh $<TARGET_FILE:roctomap>)
+  set(ROCTOMAP_MAKE_TEST_BAG $<TARGET_FILE:make_test_bag>)
 endif()
+add_test(NAME cli_bad_input COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/bad_input.sh $<TARGET_FILE:roctomap> ${ROCTOMAP_MAKE_TEST_BAG})
 add_test(NAME cli_experiment_tiny COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/experiment_tiny.sh $<TARGET_FILE:roctomap>)
 set_tests_properties(cli_bad_input cli_experiment_tiny PROPERTIES ENVIRONMENT "OMP_WAIT_POLICY=PASSIVE" TIMEOUT 900)
 add_test(NAME cli_import_map COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/import_map.sh $<TARGET_FILE:roctomap>
-         ${PROJECT_SOURCE_DIR}/../shared/data/kitti_raw/2011_09_26/2011_09_26_drive_0001_sync)
+         ${PROJECT_SOURCE_DIR}/../shared/data/kitti_raw/2011_09_26/2011_09_26_drive_0001_sync
+         ${ROCTOMAP_MAKE_TEST_BAG})
 set_tests_properties(cli_import_map PROPERTIES ENVIRONMENT "OMP_WAIT_POLICY=PASSIVE" SKIP_RETURN_CODE 77 TIMEOUT 300)
 add_test(NAME cli_crash_resume_infer COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/crash_resume_infer.sh $<TARGET_FILE:roctomap> 3)
 set_tests_properties(cli_crash_resume_infer PROPERTIES ENVIRONMENT "OMP_WAIT_POLICY=PASSIVE" TIMEOUT 600)

@@ -24,7 +24,7 @@ void add_out_options(CLI::App* cmd, std::string& root, std::string& day, size_t&
 
 struct BagOptions {
   pipeline::ImportBagConfig job;
-  std::vector<double> mount;  // x y z roll pitch yaw
+  std::vector<double> mount;  // x y z yaw pitch roll, as static_transform_publisher takes them
 };
 
 }  // namespace
@@ -55,19 +55,20 @@ void add_import(CLI::App& app) {
       "A ROS 1 bag: sensor_msgs/PointCloud2 of one topic (any field layout: x, y, z, optional\n"
       "intensity, ring, per-point time; NaN and zero points dropped), stamped by their headers; poses\n"
       "of the lidar from nav_msgs/Odometry (--odom-topic, with the lidar's mounting from /tf_static or\n"
-      "--lidar-mount) or from tf (--fixed-frame); without either, no poses.txt (estimate them later).");
+      "--lidar-mount) or from tf (--fixed-frame); without either, no poses.txt (estimate them later).\n"
+      "Clouds outside the poses' time span are skipped.");
   b->add_option("FILE", bo->job.bag, "The .bag file")->required()->check(CLI::ExistingFile);
   b->add_option("--cloud-topic", bo->job.cloud_topic, "PointCloud2 topic")->required();
   CLI::Option* odom = b->add_option("--odom-topic", bo->job.odom_topic, "nav_msgs/Odometry topic: the base's poses");
   b->add_option("--fixed-frame", bo->job.fixed_frame, "Poses from tf: this frame <- the cloud's frame_id")->excludes(odom);
   b->add_option("--lidar-mount", bo->mount,
-                "The lidar on the odometry's base frame (base -> lidar): x y z roll pitch yaw (m, rad),\n"
-                "instead of /tf_static")
+                "The lidar's pose on the odometry's base frame: x y z yaw pitch roll (m, rad; the order of\n"
+                "tf's static_transform_publisher with frame_id = base, child = lidar), instead of /tf_static")
       ->expected(6)->needs(odom);
   add_out_options(b, bo->job.root, bo->job.day, bo->job.max_scans, bo->job.progress);
   b->callback([bo] {
     if (bo->mount.size() == 6)
-      bo->job.lidar_mount = data::pose_from_xyz_rpy(bo->mount[0], bo->mount[1], bo->mount[2], bo->mount[3], bo->mount[4], bo->mount[5]);
+      bo->job.lidar_mount = data::pose_from_xyz_rpy(bo->mount[0], bo->mount[1], bo->mount[2], bo->mount[5], bo->mount[4], bo->mount[3]);
     log_report(pipeline::import_bag(bo->job));
   });
 
