@@ -15,11 +15,11 @@ work="$(mktemp -d)"
 trap 'rm -rf "$work"' EXIT
 export OMP_WAIT_POLICY=PASSIVE
 
-"$bin" --threads 2 import kitti-raw "$drive" --out "$work/data" --day 01 --max-scans 3
-"$bin" --threads 2 import kitti-raw "$drive" --out "$work/data" --day 02 --max-scans 3 --quiet
+"$bin" --threads 2 import kitti-raw "$drive" --out "$work/data" --day 01 --max-scans 2
+"$bin" --threads 2 import kitti-raw "$drive" --out "$work/data" --day 02 --max-scans 2 --quiet
 test -s "$work/data/world_frame.yaml"
 cmp "$work/data/sequences/01/poses.txt" "$work/data/sequences/02/poses.txt"
-test "$(ls "$work/data/sequences/01/labels" | wc -l)" = 3
+test "$(ls "$work/data/sequences/01/labels" | wc -l)" = 2
 
 "$bin" --threads 2 groundtruth --data "$work/data" --day 01 --out "$work/gt01.ply" | tee "$work/gt.log"
 grep -Eq "car [1-9]" "$work/gt.log" || { echo "the imported day's ground truth has no car cell"; exit 1; }

@@ -3,6 +3,11 @@
 # headers include pluginlib, which Debian ships as ROS 2's, with its ROS 2
 # utility headers one folder down (/usr/include/pluginlib/pluginlib/...).
 # Without them the bag importer is left out (roctomap import bag says so).
+option(ROCTOMAP_ROSBAG "Build the ROS bag importer when the ROS 1 libraries are found" ON)
+if(NOT ROCTOMAP_ROSBAG)
+  message(STATUS "roctomap: ROS bag import OFF (ROCTOMAP_ROSBAG=OFF)")
+  return()
+endif()
 set(_hdrs rosbag/bag.h sensor_msgs/PointCloud2.h nav_msgs/Odometry.h tf2_msgs/TFMessage.h tf2/buffer_core.h
     console_bridge/console.h)
 set(_nested pluginlib/class_loader.hpp class_loader/class_loader.hpp rcpputils/filesystem_helper.hpp
@@ -42,11 +47,9 @@ endforeach()
 
 if(_missing)
   message(STATUS "roctomap: ROS bag import OFF (not found: ${_missing}); scripts/setup.sh installs the ROS 1 packages")
-  set(ROCTOMAP_HAVE_ROSBAG OFF CACHE INTERNAL "")
   return()
 endif()
 message(STATUS "roctomap: ROS bag import ON")
-set(ROCTOMAP_HAVE_ROSBAG ON CACHE INTERNAL "")
 list(REMOVE_DUPLICATES _dirs)
 add_library(roctomap_rosbag bag_reader.cpp)
 # ROS 1's generated message headers use std::allocator<void>::rebind, which
