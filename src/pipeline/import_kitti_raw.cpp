@@ -48,7 +48,7 @@ ImportReport import_kitti_raw(const ImportKittiRawConfig& c) {
     finish.poses.push_back(poses[static_cast<size_t>(d.frame(i))]);
     if (c.progress && (i + 1) % std::max<size_t>(1, n / 10) == 0) spdlog::info("import: {}/{} scans", i + 1, n);
   }
-  finish.start_note = "s since 1970 (UTC), the drive's first scan";
+  finish.start_note = "s since 1970 (UTC): the first scan, rounded down to 0.1 s";
   if (new_frame) data::write_world_frame(frame_path, *frame);
   ImportReport r;
   r.day_dir = out.commit(finish);
