@@ -18,6 +18,11 @@ PACKAGES=(
   # images (maps, curves): cairo draws and writes the PNGs; its toy text API
   # finds fonts through fontconfig, so a font is installed explicitly
   libcairo2-dev fonts-dejavu-core
+  # ROS 1 bags (roctomap import bag): rosbag and the message types it reads,
+  # tf2 for lookups; rosbag's headers also need Debian's (ROS 2) pluginlib and
+  # its utility headers (src/data/rosbag/CMakeLists.txt)
+  librosbag-dev libsensor-msgs-dev libnav-msgs-dev libtf2-msgs-dev libgeometry-msgs-dev libtf2-dev
+  pluginlib-dev librcpputils-dev libament-index-cpp-dev
   # tests
   googletest libgtest-dev libgmock-dev
   # fuzzing (libFuzzer) and ThreadSanitizer with OpenMP (Archer)

@@ -15,5 +15,6 @@ void add_infer(CLI::App& app);            // cmd_infer.cpp
 void add_export(CLI::App& app);           // cmd_export.cpp
 void add_experiment(CLI::App& app);       // cmd_experiment.cpp
 void add_view(CLI::App& app);             // cmd_view.cpp
+void add_import(CLI::App& app);           // cmd_import.cpp: import kitti-raw, bag, folder
 
 }  // namespace roctomap::cli
