@@ -21,6 +21,8 @@ PACKAGES=(
   googletest libgtest-dev libgmock-dev
   # fuzzing (libFuzzer) and ThreadSanitizer with OpenMP (Archer)
   clang libclang-rt-14-dev libomp-14-dev lld
+  # the Python module (pybind11, for /usr/bin/python3), its tests and its example's plots
+  pybind11-dev python3-pybind11 python3-dev python3-pytest python3-matplotlib
   # reference implementation and benchmarks
   python3 python3-numpy python3-torch python3-h5py
   libopenblas0-openmp libjemalloc2

@@ -38,12 +38,31 @@ endif()
 # Python tests (PyTorch references); each script is one CTest test.
 find_program(ROCTOMAP_SYSTEM_PYTHON NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)
 file(GLOB ROCTOMAP_PY_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/python/test_*.py)
+list(FILTER ROCTOMAP_PY_TESTS EXCLUDE REGEX "/test_module_[^/]*$")  # pytest files, below
 foreach(src ${ROCTOMAP_PY_TESTS})
   get_filename_component(name ${src} NAME_WE)
   add_test(NAME py_${name} COMMAND ${ROCTOMAP_SYSTEM_PYTHON} ${src} --build-dir ${PROJECT_BINARY_DIR}
            WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
   set_tests_properties(py_${name} PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 600)
 endforeach()
+
+# The Python module (src/python): each tests/python/test_module_*.py is one
+# pytest run (skipped, 77, without pytest), on the module of the build tree.
+if(TARGET _roctomap)
+  file(GLOB ROCTOMAP_PY_MODULE_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/python/test_module_*.py)
+  foreach(src ${ROCTOMAP_PY_MODULE_TESTS})
+    get_filename_component(name ${src} NAME_WE)
+    add_test(NAME py_${name}
+             COMMAND bash -c "\"$0\" -c 'import pytest' 2> /dev/null || exit 77; exec \"$0\" -m pytest -q -p no:cacheprovider \"$1\""
+                     ${ROCTOMAP_SYSTEM_PYTHON} ${src}
+             WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+    set_tests_properties(py_${name} PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300 ENVIRONMENT
+      "PYTHONPATH=${PROJECT_BINARY_DIR}/python;ROCTOMAP_BINARY=$<TARGET_FILE:roctomap>;ROCTOMAP_DUMP_REFERENCE=$<TARGET_FILE:dump_reference>;ROCTOMAP_SHARED_DATA_DIR=${PROJECT_SOURCE_DIR}/../shared/data;OMP_WAIT_POLICY=PASSIVE;MPLBACKEND=Agg")
+  endforeach()
+  # cmake --install puts an importable package under the prefix.
+  add_test(NAME py_module_install COMMAND bash -c "d=$(mktemp -d) && \"$0\" --install \"$1\" --prefix $d > /dev/null && PYTHONPATH=$d/$2 \"$3\" -c 'import sys, roctomap; assert roctomap.__file__.startswith(sys.argv[1]), roctomap.__file__; roctomap.MapConfig()' $d; r=$?; rm -rf $d; exit $r"
+           ${CMAKE_COMMAND} ${PROJECT_BINARY_DIR} ${ROCTOMAP_PYTHON_INSTALL_DIR} ${ROCTOMAP_SYSTEM_PYTHON})
+endif()
 
 # Writes the models, inputs and results that tests/python/test_torch_reference.py
 # replays in PyTorch.

@@ -7,8 +7,8 @@
 #include "data/semantickitti.hpp"
 #include "infer/commands.hpp"
 #include "mapping/bundle.hpp"
-#include "nn/weights_io.hpp"
 #include "pipeline/infer_run.hpp"
+#include "pipeline/mapping_models.hpp"
 
 namespace roctomap::cli {
 namespace {
@@ -29,36 +29,26 @@ void run_infer_command(const InferOptions& o) {
   map.occupancy.max_range = o.max_range;
   map.occupancy.retention_s = o.retention;
 
-  std::unique_ptr<mapping::Detector> detector;
-  nn::ParamStore fusion_store;
-  std::unique_ptr<nn::FusionLstm> lstm;
+  pipeline::MappingModels models;
   if (!o.model.empty()) {
     if (!o.detector.empty() || !o.fusion.empty())
       throw CLI::ValidationError("--model", "give either a bundle (--model) or --detector/--fusion, not both");
-    mapping::BundleContents bundle = mapping::read_bundle(o.model);
-    detector = std::make_unique<mapping::Detector>(bundle.config.detector);
-    detector->store().copy_values_from(*bundle.detector_store);
-    if (bundle.fusion) {
-      lstm = std::make_unique<nn::FusionLstm>(fusion_store);
-      fusion_store.copy_values_from(*bundle.fusion_store);
-    }
+    const mapping::BundleContents bundle = mapping::read_bundle(o.model);
+    models = pipeline::models_from_bundle(bundle);
     // The bundle's settings, unless given on the command line.
-    const mapping::OccupancyConfig given = map.occupancy;
-    map.occupancy = bundle.config.occupancy;
-    if (o.set_resolution) map.occupancy.resolution = given.resolution;
-    if (o.set_max_range) map.occupancy.max_range = given.max_range;
-    if (o.set_retention) map.occupancy.retention_s = given.retention_s;
-    if (!o.set_fusion_type) map.fusion = mapping::parse_fusion_type(bundle.config.fusion);
-    if (!o.set_mntd) map.mntd = mapping::Mntd::parse(bundle.config.mntd);
-    spdlog::info("bundle {}: detector{}, {} fusion, MNTD {}", o.model, lstm ? " and fusion LSTM" : "",
+    const mapping::SemanticMapConfig given = map;
+    map = pipeline::map_config_from(bundle.config);
+    if (o.set_resolution) map.occupancy.resolution = given.occupancy.resolution;
+    if (o.set_max_range) map.occupancy.max_range = given.occupancy.max_range;
+    if (o.set_retention) map.occupancy.retention_s = given.occupancy.retention_s;
+    if (o.set_fusion_type) map.fusion = given.fusion;
+    if (o.set_mntd) map.mntd = given.mntd;
+    spdlog::info("bundle {}: detector{}, {} fusion, MNTD {}", o.model, models.fusion.lstm ? " and fusion LSTM" : "",
                  mapping::fusion_type_name(map.fusion), map.mntd.str());
   } else {
     if (o.detector.empty()) throw CLI::ValidationError("--detector", "a detector weight file (or --model BUNDLE) is required");
-    detector = std::make_unique<mapping::Detector>(o.detector);
-    if (!o.fusion.empty() && o.fusion != "none") {
-      lstm = std::make_unique<nn::FusionLstm>(fusion_store);
-      nn::load_weights(o.fusion, fusion_store, lstm->architecture());
-    }
+    models.detector = pipeline::load_detector(o.detector);
+    models.fusion = pipeline::load_fusion(o.fusion);
   }
   pipeline::InferConfig cfg;
   cfg.data_root = o.data;
@@ -70,7 +60,7 @@ void run_infer_command(const InferOptions& o) {
   pipeline::MapOutput out{mapping::fusion_type_name(map.fusion), map, o.out, true, o.exports};
   spdlog::info("mapping {} day(s) of {} with {} fusion (MNTD {}) into {}", cfg.days.size(), o.data,
                out.name, map.mntd.str(), o.out);
-  const pipeline::InferSummary s = pipeline::run_infer(cfg, *detector, lstm.get(), {out});
+  const pipeline::InferSummary s = pipeline::run_infer(cfg, *models.detector, models.fusion.lstm.get(), {out});
   spdlog::info("{} scans in {:.1f} s; median per scan {:.1f} ms (ground {:.1f}, clustering {:.1f}, network {:.1f}, "
                "insertion {:.1f}, pooling {:.1f}, fusion {:.1f}); {} cells, {:.1f} MiB",
                s.scans, s.seconds, s.median.total_ms, s.median.ground_ms, s.median.cluster_ms, s.median.network_ms,
