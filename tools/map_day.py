@@ -43,10 +43,12 @@ def parse_args():
 def load_models(a):
     if a.model:
         b = roctomap.load_bundle(a.model)
-        c = b["map_config"]
-        return b["detector"], b["fusion"], roctomap.MapConfig(
-            resolution=c.resolution, fusion=a.fusion_type or c.fusion, mntd=a.mntd or c.mntd,
-            retention=c.retention, max_range=c.max_range)
+        c = b["map_config"]  # the bundle's settings, unless given here
+        if a.fusion_type:
+            c.fusion = a.fusion_type
+        if a.mntd:
+            c.mntd = a.mntd
+        return b["detector"], b["fusion"], c
     if not a.detector:
         sys.exit("map_day: give --model BUNDLE or --detector WEIGHTS")
     fusion = roctomap.FusionLstm(a.fusion) if a.fusion and a.fusion != "none" else None

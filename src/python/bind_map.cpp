@@ -31,20 +31,37 @@ int64_t frame_after(const mapping::SemanticMap& map) {
   return next;
 }
 
+// The command line's checks (CLI::PositiveNumber, NonNegativeNumber).
+void check_config(const mapping::SemanticMapConfig& c) {
+  if (!(c.occupancy.resolution > 0)) throw std::invalid_argument("MapConfig: resolution must be positive");
+  if (!(c.occupancy.max_range > 0)) throw std::invalid_argument("MapConfig: max_range must be positive");
+  if (!(c.occupancy.retention_s >= 0)) throw std::invalid_argument("MapConfig: retention must be non-negative");
+}
+
 mapping::SemanticMapConfig make_config(double resolution, const std::string& fusion, const std::string& mntd,
                                        double retention, double max_range) {
-  // The command line's checks (CLI::PositiveNumber, NonNegativeNumber).
-  if (!(resolution > 0)) throw std::invalid_argument("MapConfig: resolution must be positive");
-  if (!(max_range > 0)) throw std::invalid_argument("MapConfig: max_range must be positive");
-  if (!(retention >= 0)) throw std::invalid_argument("MapConfig: retention must be non-negative");
   mapping::SemanticMapConfig c;
   c.occupancy.resolution = resolution;
   c.occupancy.max_range = max_range;
   c.occupancy.retention_s = retention;
   c.fusion = mapping::parse_fusion_type(fusion);
   c.mntd = mapping::Mntd::parse(mntd);
+  check_config(c);
   return c;
 }
+
+// A setter of one field that leaves the config as it was when the value is refused.
+template <class V, class Set>
+auto setter(Set set) {
+  return [set](mapping::SemanticMapConfig& c, const V& v) {
+    mapping::SemanticMapConfig changed = c;
+    set(changed, v);
+    check_config(changed);
+    c = changed;
+  };
+}
+
+std::string fusion_of(const mapping::SemanticMapConfig& c) { return mapping::fusion_type_name(c.fusion); }
 
 std::string config_repr(const mapping::SemanticMapConfig& c) {
   char buf[200];
@@ -61,11 +78,19 @@ void bind_config(py::module_& m) {
            py::arg("retention") = 300.0, py::arg("max_range") = 60.0,
            "resolution (m), fusion 'nap' | 'lstm' | 'bayes', MNTD ('100f', '30s', '2h', '1d', 'inf'), retention (s: "
            "how long an occupied cell stays when rays pass through it), max_range (m)")
-      .def_property_readonly("resolution", [](const mapping::SemanticMapConfig& c) { return c.occupancy.resolution; })
-      .def_property_readonly("max_range", [](const mapping::SemanticMapConfig& c) { return c.occupancy.max_range; })
-      .def_property_readonly("retention", [](const mapping::SemanticMapConfig& c) { return c.occupancy.retention_s; })
-      .def_property_readonly("fusion", [](const mapping::SemanticMapConfig& c) { return mapping::fusion_type_name(c.fusion); })
-      .def_property_readonly("mntd", [](const mapping::SemanticMapConfig& c) { return c.mntd.str(); })
+      .def_property("resolution", [](const mapping::SemanticMapConfig& c) { return c.occupancy.resolution; },
+                    setter<double>([](mapping::SemanticMapConfig& c, double v) { c.occupancy.resolution = v; }))
+      .def_property("max_range", [](const mapping::SemanticMapConfig& c) { return c.occupancy.max_range; },
+                    setter<double>([](mapping::SemanticMapConfig& c, double v) { c.occupancy.max_range = v; }))
+      .def_property("retention", [](const mapping::SemanticMapConfig& c) { return c.occupancy.retention_s; },
+                    setter<double>([](mapping::SemanticMapConfig& c, double v) { c.occupancy.retention_s = v; }))
+      .def_property("fusion", &fusion_of, setter<std::string>([](mapping::SemanticMapConfig& c, const std::string& v) {
+                      c.fusion = mapping::parse_fusion_type(v);
+                    }))
+      .def_property("mntd", [](const mapping::SemanticMapConfig& c) { return c.mntd.str(); },
+                    setter<std::string>([](mapping::SemanticMapConfig& c, const std::string& v) {
+                      c.mntd = mapping::Mntd::parse(v);
+                    }))
       .def("__repr__", &config_repr);
 }
 

@@ -106,6 +106,12 @@ def test_bad_scan_shapes(rm, tiny):
         rm.MapConfig(mntd="oops")
     with pytest.raises(rm.InvalidArgument, match="resolution"):
         rm.MapConfig(resolution=-1)
+    c = rm.MapConfig(mntd="100f", retention=0)
+    c.fusion, c.mntd, c.resolution = "lstm", "30s", 0.2
+    assert (c.fusion, c.mntd, c.resolution, c.retention) == ("lstm", "30s", 0.2, 0.0)
+    with pytest.raises(rm.InvalidArgument, match="max_range"):
+        c.max_range = 0
+    assert c.max_range == 60.0
 
 
 def damaged_copy(src, dst, keep=0.5):
