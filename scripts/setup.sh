@@ -30,6 +30,8 @@ PACKAGES=(
   # the 3D map page's browser test (tests/browser) and benchmark (bench/view_page.py):
   # headless Chromium with software WebGL (SwiftShader); fonts for its text
   chromium fonts-dejavu-core
+  # the Python module (pybind11, for /usr/bin/python3), its tests and its example's plots
+  pybind11-dev python3-pybind11 python3-dev python3-pytest python3-matplotlib
   # reference implementation and benchmarks
   python3 python3-numpy python3-torch python3-h5py
   libopenblas0-openmp libjemalloc2
