@@ -1,0 +1,87 @@
+// Frame-level cross-validation of KITTI pretraining: the folds partition the
+// frames, no fold's frames train its model, the pooled confusion is the sum
+// of the folds', and cv.json says the same; and the shipped KITTI sample is
+// what its README says: 30 labelled frames cropped to the camera's view.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <set>
+
+#include "common/data_testing.hpp"
+#include "common/temp_dir_test.hpp"
+#include "core/classes.hpp"
+#include "data/kitti_object.hpp"
+#include "pipeline/train_detector_job.hpp"
+
+namespace roctomap {
+namespace {
+
+class DetectorCv : public roctomap::testing::TempDirTest {};
+
+TEST_F(DetectorCv, FoldsPartitionTheFramesAndPoolTheirScores) {
+  SKIP_WITHOUT_KITTI();
+  pipeline::TrainDetectorJob job;
+  job.kitti_dir = roctomap::testing::kKittiTraining;
+  job.kitti_frames = 6;
+  job.train.epochs = 1;
+  job.train.steps_per_epoch = 2;
+  job.train.batch = 8;
+  job.train.progress = false;
+  job.sim.max_points = 64;
+  job.train.out_dir = path("cv");
+  const pipeline::DetectorCvResult r = pipeline::run_detector_cv(job, 3);
+  ASSERT_EQ(r.folds.size(), 3u);
+  std::set<int> seen;
+  for (const auto& f : r.fold_frames) {
+    EXPECT_EQ(f.size(), 2u);
+    for (int frame : f) EXPECT_TRUE(seen.insert(frame).second) << "frame " << frame << " in two folds";
+  }
+  const std::vector<int> frames = data::list_labelled_kitti_frames(job.kitti_dir);
+  EXPECT_EQ(seen, std::set<int>(frames.begin(), frames.begin() + 6));
+  int64_t pooled_total = 0;
+  for (int t = 0; t < kNumClasses; ++t)
+    for (int p = 0; p < kNumClasses; ++p) {
+      int64_t sum = 0;
+      for (const auto& f : r.folds) sum += f.confusion[t][p];
+      EXPECT_EQ(r.pooled.confusion[t][p], sum);
+      pooled_total += sum;
+    }
+  EXPECT_GT(pooled_total, 50) << "every fold scores its frames' clusters";
+  std::ifstream in(path("cv") + "/cv.json");
+  const nlohmann::json j = nlohmann::json::parse(in);
+  EXPECT_EQ(j["folds"].size(), 3u);
+  EXPECT_EQ(j["confusion"], nlohmann::json(r.pooled.confusion));
+  EXPECT_DOUBLE_EQ(j["overall_accuracy"].get<double>(), r.pooled.accuracy);
+  for (int k = 1; k <= 3; ++k)
+    EXPECT_TRUE(std::filesystem::exists(path("cv") + "/fold-" + std::to_string(k) + "/detector.h5"));
+  EXPECT_THROW(pipeline::run_detector_cv(job, 7), std::invalid_argument) << "more folds than frames";
+}
+
+// The sample in the repository (no ../shared needed): 30 frames with labels
+// and calibration, every point in front of the sensor and in the image (the
+// 5-pixel margin of the crop), its licence note beside it.
+TEST(ShippedKittiSample, CameraViewCropsWithLicence) {
+  const std::string dir = std::string(ROCTOMAP_SOURCE_DIR) + "/data/kitti_object_sample/training";
+  const std::vector<int> frames = data::list_labelled_kitti_frames(dir);
+  ASSERT_EQ(frames.size(), 30u);
+  int64_t points = 0;
+  for (int f : frames) {
+    const data::KittiObjectFrame frame = data::read_kitti_object_frame(dir, f);
+    points += static_cast<int64_t>(frame.scan.size());
+    EXPECT_LT(frame.scan.size(), 25000u) << "frame " << f << " is not cropped";
+    size_t outside = 0;
+    for (size_t i = 0; i < frame.scan.size(); ++i) outside += frame.scan.xyz[3 * i] <= 0.0f;
+    EXPECT_EQ(outside, 0u) << "frame " << f;
+  }
+  EXPECT_GT(points, 500000);
+  for (const char* note : {"/../LICENSE", "/../README.md"}) {
+    std::ifstream in(dir + note);
+    const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    EXPECT_NE(text.find("BY-NC-SA 3.0"), std::string::npos) << note;
+  }
+}
+
+}  // namespace
+}  // namespace roctomap
