@@ -104,29 +104,15 @@ void read_occupancy(const Hdf5File& f, OccupancyMap& occupancy) {
 
 // The payload, in slot order, so that the loaded map continues exactly as the saved one.
 void read_payload(const Hdf5File& f, CellStore& s) {
-  const hsize_t n = core::dataset_length(f, "/cells/keys");
-  std::vector<uint64_t> keys(n);
-  std::vector<float> probs(n * kClasses);
-  std::vector<double> last_time(n);
-  std::vector<int64_t> last_frame(n), observations(n);
-  core::read_dataset(f, "/cells/keys", {n}, keys.data());
-  core::read_dataset(f, "/cells/probs", {n, kClasses}, probs.data());
-  core::read_dataset(f, "/cells/last_time", {n}, last_time.data());
-  core::read_dataset(f, "/cells/last_frame", {n}, last_frame.data());
-  core::read_dataset(f, "/cells/observations", {n}, observations.data());
+  const CellColumns c = read_cell_columns(f);
+  const hsize_t n = c.size();
   s.reserve(n);
   for (uint32_t i = 0; i < n; ++i) {
-    if (keys[i] >> 48) f.fail("cell key " + std::to_string(keys[i]) + " is not an OcTree key");
-    for (hsize_t k = 0; k < kClasses; ++k)
-      if (!(probs[i * kClasses + k] >= 0.0f && probs[i * kClasses + k] <= 1.0f))
-        f.fail("the class probabilities of cell " + std::to_string(i) + " are not in [0, 1]");
-    if (!std::isfinite(last_time[i]) || observations[i] < 0)
-      f.fail("cell " + std::to_string(i) + " has a non-finite time or a negative observation count");
-    if (s.find_or_add(keys[i]) != i) f.fail("cell key " + std::to_string(keys[i]) + " appears twice");
-    std::copy(probs.begin() + i * kClasses, probs.begin() + (i + 1) * kClasses, s.probs(i));
-    s.last_time(i) = last_time[i];
-    s.last_frame(i) = last_frame[i];
-    s.observations(i) = observations[i];
+    if (s.find_or_add(c.keys[i]) != i) f.fail("cell key " + std::to_string(c.keys[i]) + " appears twice");
+    std::copy(c.probs.begin() + i * kClasses, c.probs.begin() + (i + 1) * kClasses, s.probs(i));
+    s.last_time(i) = c.last_time[i];
+    s.last_frame(i) = c.last_frame[i];
+    s.observations(i) = c.observations[i];
   }
   if (!s.with_state()) return;
   // [n, 2, L, H]: h then c per cell, read chunk by chunk of the store.
@@ -143,6 +129,30 @@ void read_payload(const Hdf5File& f, CellStore& s) {
 }
 
 }  // namespace
+
+CellColumns read_cell_columns(const Hdf5File& f) {
+  const hsize_t n = core::dataset_length(f, "/cells/keys");
+  CellColumns c;
+  c.keys.resize(n);
+  c.probs.resize(n * kClasses);
+  c.last_time.resize(n);
+  c.last_frame.resize(n);
+  c.observations.resize(n);
+  core::read_dataset(f, "/cells/keys", {n}, c.keys.data());
+  core::read_dataset(f, "/cells/probs", {n, kClasses}, c.probs.data());
+  core::read_dataset(f, "/cells/last_time", {n}, c.last_time.data());
+  core::read_dataset(f, "/cells/last_frame", {n}, c.last_frame.data());
+  core::read_dataset(f, "/cells/observations", {n}, c.observations.data());
+  for (hsize_t i = 0; i < n; ++i) {
+    if (c.keys[i] >> 48) f.fail("cell key " + std::to_string(c.keys[i]) + " is not an OcTree key");
+    for (hsize_t k = 0; k < kClasses; ++k)
+      if (!(c.probs[i * kClasses + k] >= 0.0f && c.probs[i * kClasses + k] <= 1.0f))
+        f.fail("the class probabilities of cell " + std::to_string(i) + " are not in [0, 1]");
+    if (!std::isfinite(c.last_time[i]) || c.observations[i] < 0)
+      f.fail("cell " + std::to_string(i) + " has a non-finite time or a negative observation count");
+  }
+  return c;
+}
 
 void save(const std::string& path, const SemanticMap& map, const nn::FusionLstm* lstm, const CellStore& s) {
   std::ostringstream tree_stream;
