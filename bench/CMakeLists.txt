@@ -1,8 +1,8 @@
 # Engine benchmarks: bench_engine runs one workload per invocation and prints
 # one JSON line; bench/run.sh drives it next to the PyTorch reference
 # (bench/torch_bench.py). See bench/README.md.
-add_executable(bench_engine ${CMAKE_CURRENT_SOURCE_DIR}/bench_engine.cpp)
-target_link_libraries(bench_engine PRIVATE roctomap_nn)
+add_executable(bench_engine ${CMAKE_CURRENT_SOURCE_DIR}/bench_engine.cpp ${CMAKE_CURRENT_SOURCE_DIR}/fusion_epoch_row.cpp)
+target_link_libraries(bench_engine PRIVATE roctomap_nn roctomap_train)
 set_target_properties(bench_engine PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
 
 # Mapping benchmarks: bench_mapping runs one mapping workload per invocation

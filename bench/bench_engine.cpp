@@ -11,6 +11,11 @@
 //   lstm_train_step      nn::FusionLstm::forward on a tape (T=100, B=32),
 //                        cross-entropy over all steps, backward, Adam step
 //   lstm_infer_cells     nn::FusionLstm::step for 200,000 cells at once
+//   fusion_train_epoch   one epoch of train_fusion_epoch over 4,000 cell
+//                        sequences with the small preset's lengths (or those of
+//                        --observations FILE); --sequences-out FILE writes them
+//                        and the batch plan for torch_bench.py; --pool P the
+//                        length-bucketing pool (0: none)
 //
 // Each run is timed on its own; the median of the timed runs is reported. The
 // peak RSS (getrusage) is the whole process's, so one row per process.
@@ -28,6 +33,7 @@
 #include <string>
 #include <vector>
 
+#include "fusion_epoch_row.hpp"
 #include "nn/gemm.hpp"
 #include "nn/models/fusion_lstm.hpp"
 #include "nn/models/pointnet.hpp"
@@ -135,7 +141,9 @@ double sgemm_gflops() {
   std::fprintf(stderr,
                "bench_engine: %s\n"
                "usage: bench_engine --row NAME --threads T [--warmup W] [--reps R]\n"
-               "rows: sgemm_1024 pointnet_train_step pointnet_infer_scan lstm_train_step lstm_infer_cells\n",
+               "       [--observations FILE] [--sequences-out FILE] [--pool P]  (fusion_train_epoch)\n"
+               "rows: sgemm_1024 pointnet_train_step pointnet_infer_scan lstm_train_step lstm_infer_cells\n"
+               "      fusion_train_epoch\n",
                msg);
   std::exit(2);
 }
@@ -144,7 +152,8 @@ double sgemm_gflops() {
 
 int main(int argc, char** argv) {
   std::string row;
-  int threads = 0, warmup = -1, reps = -1;
+  int threads = 0, warmup = -1, reps = -1, pool = -1;
+  std::string observations, sequences_out;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     auto value = [&]() -> std::string {
@@ -155,6 +164,9 @@ int main(int argc, char** argv) {
     else if (a == "--threads") threads = std::stoi(value());
     else if (a == "--warmup") warmup = std::stoi(value());
     else if (a == "--reps") reps = std::stoi(value());
+    else if (a == "--observations") observations = value();
+    else if (a == "--sequences-out") sequences_out = value();
+    else if (a == "--pool") pool = std::stoi(value());
     else if (a == "-h" || a == "--help") usage("help");
     else usage(("unknown argument " + a).c_str());
   }
@@ -175,6 +187,7 @@ int main(int argc, char** argv) {
   std::vector<int32_t> segment, targets;
   nn::Lstm::State state;
   nn::Tape tape;
+  std::unique_ptr<fusion_bench::Row, fusion_bench::RowDeleter> fusion_row;
 
   if (row == "sgemm_1024") {
     const int64_t n = kGemmN;
@@ -248,6 +261,12 @@ int main(int argc, char** argv) {
     fill_uniform(h, rng);
     fill_uniform(c, rng);
     w.run = [&] { lstm->step(x, h, c, probs); };
+    w.warmup = 1;
+    w.reps = 3;
+  } else if (row == "fusion_train_epoch") {
+    fusion_row = fusion_bench::make_row(observations, sequences_out, pool);
+    std::fprintf(stderr, "%s\n", fusion_bench::describe(*fusion_row).c_str());
+    w.run = [&] { fusion_bench::run_epoch(*fusion_row); };
     w.warmup = 1;
     w.reps = 3;
   } else {

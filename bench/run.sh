@@ -12,7 +12,7 @@ here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 build_dir=build
 json=0
 threads="1 2"
-all_rows="pointnet_train_step pointnet_infer_scan lstm_train_step lstm_infer_cells map_insert_scan map_scan_end_to_end"
+all_rows="pointnet_train_step pointnet_infer_scan lstm_train_step lstm_infer_cells fusion_train_epoch map_insert_scan map_scan_end_to_end"
 rows="$all_rows"
 python=/usr/bin/python3  # Debian's python3-torch is installed for the system interpreter
 
@@ -69,18 +69,23 @@ for f in ${engine_rows:+"$openblas_dir/libblas.so.3" "$jemalloc"}; do
   [[ -e "$f" ]] || { echo "run.sh: $f missing (apt-get install libopenblas0-openmp libjemalloc2)" >&2; exit 1; }
 done
 
-run_reference() {  # THREADS ROW
+# OpenBLAS's AVX-512 kernels where the CPU has AVX-512 (an environment may pin
+# Haswell's); elsewhere its own detection (SkylakeX kernels would fault).
+coretype=""
+grep -qw avx512f /proc/cpuinfo 2>/dev/null && coretype=SkylakeX
+
+run_reference() {  # THREADS ROW [ARGS...]
   env -u OPENBLAS_L2_SIZE \
-    OPENBLAS_CORETYPE=SkylakeX \
+    ${coretype:+OPENBLAS_CORETYPE=$coretype} \
     OMP_NUM_THREADS="$1" OPENBLAS_NUM_THREADS="$1" \
     LD_LIBRARY_PATH="$openblas_dir${LD_LIBRARY_PATH:+:$LD_LIBRARY_PATH}" \
     LD_PRELOAD="$jemalloc${LD_PRELOAD:+:$LD_PRELOAD}" \
     MALLOC_CONF="$malloc_conf" \
-    "$python" "$here/torch_bench.py" --row "$2" --threads "$1"
+    "$python" "$here/torch_bench.py" --row "$2" --threads "$1" "${@:3}"
 }
 
-run_ours() {  # THREADS ROW
-  OMP_NUM_THREADS="$1" "$bench" --row "$2" --threads "$1"
+run_ours() {  # THREADS ROW [ARGS...]
+  OMP_NUM_THREADS="$1" "$bench" --row "$2" --threads "$1" "${@:3}"
 }
 
 results="$(mktemp -d)"
@@ -90,8 +95,14 @@ touch "$results/ours.jsonl" "$results/reference.jsonl" "$results/mapping.jsonl"
 for t in $threads; do
   for row in ${engine_rows:+sgemm_1024 $engine_rows}; do
     echo "run.sh: $row, $t thread(s) ..." >&2
-    run_ours "$t" "$row" >>"$results/ours.jsonl"
-    run_reference "$t" "$row" >>"$results/reference.jsonl"
+    if [[ "$row" == fusion_train_epoch ]]; then
+      # The same sequences and batch plan on both sides: ours writes them.
+      run_ours "$t" "$row" --sequences-out "$results/sequences.bin" >>"$results/ours.jsonl"
+      run_reference "$t" "$row" --sequences "$results/sequences.bin" >>"$results/reference.jsonl"
+    else
+      run_ours "$t" "$row" >>"$results/ours.jsonl"
+      run_reference "$t" "$row" >>"$results/reference.jsonl"
+    fi
   done
   # Mapping rows: one process each, the reference (plain OctoMap, PCL) inside it.
   for row in $mapping_rows; do

@@ -36,7 +36,35 @@ OBJECT_MLP = [1024, 512, 256]
 LSTM_INPUT, LSTM_HIDDEN, LSTM_LAYERS = 256, 128, 2
 
 ROWS = ["sgemm_1024", "pointnet_train_step", "pointnet_infer_scan", "lstm_train_step",
-        "lstm_infer_cells"]
+        "lstm_infer_cells", "fusion_train_epoch"]
+
+
+def read_sequences(path):
+    """The sequences and batch plan bench_engine --sequences-out writes (fusion_epoch_row.cpp)."""
+    import numpy as np
+    raw = open(path, "rb").read()
+    if raw[:8] != b"RFSEQ001":
+        raise SystemExit(f"torch_bench.py: {path} is not a bench sequence file")
+    pos = 8
+    def take(dtype, n):
+        nonlocal pos
+        a = np.frombuffer(raw, dtype=dtype, count=n, offset=pos)
+        pos += a.nbytes
+        return a
+    S, D, batch, segment, nb = (int(v) for v in take("<i8", 5))
+    clip = float(take("<f4", 1)[0])
+    offsets = take("<i8", S + 1)
+    n = int(offsets[-1])
+    features = torch.from_numpy(take("<f4", n * D).reshape(n, D).copy())
+    targets = torch.from_numpy(take("<i4", n).astype(np.int64))
+    batches = []
+    for _ in range(nb):
+        b = int(take("<i8", 1)[0])
+        seqs, starts = take("<i8", b), take("<i8", b)
+        first = offsets[seqs] + starts               # rows longest first
+        remaining = offsets[seqs + 1] - first
+        batches.append((first, remaining))
+    return features, targets, batches, segment, clip
 
 
 def scan_cluster_sizes():
@@ -84,8 +112,48 @@ class FusionLstm(tnn.Module):
         self.decoder = tnn.Linear(LSTM_HIDDEN, CLASSES)
 
 
-def setup(row):
+def fusion_epoch(path):
+    """One training epoch over the batches of the file: per batch, segments of
+    `segment` steps on the rows still running (a prefix: rows longest first),
+    padded past a row's end (ignored targets), the state carried detached, one
+    Adam step per segment after clipping the gradient norm."""
+    features, targets, batches, segment, clip = read_sequences(path)
+    net = FusionLstm()
+    opt = torch.optim.Adam(net.parameters(), lr=0.001)
+
+    def run():
+        for first, remaining in batches:
+            T = int(remaining[0])
+            first_t, remaining_t = torch.from_numpy(first.copy()), torch.from_numpy(remaining.copy())
+            state = None
+            for t0 in range(0, T, segment):
+                n = int((remaining_t > t0).sum())
+                t1 = min(T, t0 + segment)
+                steps = torch.arange(t0, t1).unsqueeze(1)                   # [T, 1]
+                valid = steps < remaining_t[:n].unsqueeze(0)               # [T, n]
+                index = (first_t[:n].unsqueeze(0) + steps).clamp(max=features.shape[0] - 1)
+                x = features[index] * valid.unsqueeze(2)                   # [T, n, D], 0 past the end
+                y = torch.where(valid, targets[index], torch.full_like(index, -100))
+                if state is not None:
+                    state = (state[0][:, :n].contiguous(), state[1][:, :n].contiguous())
+                out, (h, c) = net.lstm(x, state)
+                logits = net.decoder(out.reshape(-1, LSTM_HIDDEN))
+                loss = F.cross_entropy(logits, y.reshape(-1), ignore_index=-100)
+                loss.backward()
+                torch.nn.utils.clip_grad_norm_(net.parameters(), clip)
+                opt.step()
+                opt.zero_grad(set_to_none=True)
+                state = (h.detach(), c.detach())
+    return run
+
+
+def setup(row, sequences=None):
     """Returns (run, flops per run, warmup, reps)."""
+    if row == "fusion_train_epoch":
+        if not sequences:
+            raise SystemExit("torch_bench.py: fusion_train_epoch needs --sequences FILE (bench_engine --sequences-out)")
+        return fusion_epoch(sequences), 0.0, 1, 3
+
     if row == "sgemm_1024":
         a, b = torch.randn(GEMM_N, GEMM_N), torch.randn(GEMM_N, GEMM_N)
         c = torch.empty(GEMM_N, GEMM_N)
@@ -212,12 +280,13 @@ def main():
     ap.add_argument("--threads", type=int, required=True)
     ap.add_argument("--warmup", type=int, default=-1)
     ap.add_argument("--reps", type=int, default=-1)
+    ap.add_argument("--sequences", help="fusion_train_epoch: the file bench_engine --sequences-out wrote")
     args = ap.parse_args()
 
     warnings.filterwarnings("ignore", message=".*index_reduce.*")  # "in beta" notice
     torch.set_num_threads(args.threads)
     torch.manual_seed(0)
-    run, flops, warmup, reps = setup(args.row)
+    run, flops, warmup, reps = setup(args.row, args.sequences)
     if args.warmup >= 0:
         warmup = args.warmup
     if args.reps > 0:

@@ -31,11 +31,33 @@ void eigen_run(const AMap& a, const BMap& b, float alpha, float beta, float* C, 
   }
 }
 
+// Eigen's product is always run on the calling thread: its own OpenMP split
+// puts a barrier into every small product (the LSTM's per-step recurrent
+// product runs hundreds of times per segment, and each barrier waits for a
+// descheduled thread on a loaded machine), and its blocking depends on the
+// thread count (other bits for other thread counts). Eigen reads the thread
+// count from OpenMP (omp_get_max_threads) on every product.
+class EigenOnThisThread {
+ public:
+  EigenOnThisThread() : saved_(omp_get_max_threads()) {
+    if (saved_ != 1) omp_set_num_threads(1);
+  }
+  ~EigenOnThisThread() {
+    if (saved_ != 1) omp_set_num_threads(saved_);
+  }
+  EigenOnThisThread(const EigenOnThisThread&) = delete;
+  EigenOnThisThread& operator=(const EigenOnThisThread&) = delete;
+
+ private:
+  int saved_;
+};
+
 // Eigen's product: used for small or thin problems, where packing whole
 // panels does not pay, and where the kernel is not compiled in.
 void eigen_gemm(bool trans_a, bool trans_b, int64_t M, int64_t N, int64_t K, float alpha,
                 const float* A, int64_t lda, const float* B, int64_t ldb, float beta, float* C,
                 int64_t ldc) {
+  const EigenOnThisThread serial;
   // A row-major [K, M] matrix is a column-major [M, K] one: transposes are free.
   if (!trans_a && !trans_b)
     eigen_run(Eigen::Map<const RM, 0, Stride>(A, M, K, Stride(lda)),
@@ -68,6 +90,10 @@ constexpr int64_t kKernelMinRows = 48;
 constexpr int64_t kKernelMinCols = 16;
 constexpr int64_t kKernelMinDepth = 8;
 constexpr double kParallelFlops = 4e6;
+// Large products on Eigen's (builds without the kernel) are split into blocks
+// of this many rows of C, fixed by M alone (a multiple of Eigen's 24-row
+// panel): every row's sum runs the same way for every thread count.
+constexpr int64_t kEigenRowBlock = 96;
 
 void run(bool trans_a, bool trans_b, int64_t M, int64_t N, int64_t K, float alpha, const float* A,
          int64_t lda, const float* B, int64_t ldb, float beta, float* C, int64_t ldc,
@@ -82,8 +108,21 @@ void run(bool trans_a, bool trans_b, int64_t M, int64_t N, int64_t K, float alph
   const bool kernel = gemm_kernel_available() && M >= kKernelMinRows && N >= kKernelMinCols &&
                       K >= kKernelMinDepth;
   if (!kernel) {
-    eigen_gemm(trans_a, trans_b, M, N, K, alpha, A, lda, B, ldb, beta, C, ldc);
-    apply_bias_act(C, M, N, ldc, bias, relu);
+    if (2.0 * M * N * K < kParallelFlops || M < 2 * kEigenRowBlock) {
+      eigen_gemm(trans_a, trans_b, M, N, K, alpha, A, lda, B, ldb, beta, C, ldc);
+      apply_bias_act(C, M, N, ldc, bias, relu);
+      return;
+    }
+    // Threads take blocks as they finish (dynamic): a thread the system
+    // deschedules delays the product by its one block in progress.
+    const int64_t nblocks = (M + kEigenRowBlock - 1) / kEigenRowBlock;
+#pragma omp parallel for schedule(dynamic, 1) if (num_threads() > 1)
+    for (int64_t blk = 0; blk < nblocks; ++blk) {
+      const int64_t lo = blk * kEigenRowBlock, hi = std::min(M, lo + kEigenRowBlock);
+      const float* a = trans_a ? A + lo : A + lo * lda;
+      eigen_gemm(trans_a, trans_b, hi - lo, N, K, alpha, a, lda, B, ldb, beta, C + lo * ldc, ldc);
+      apply_bias_act(C + lo * ldc, hi - lo, N, ldc, bias, relu);
+    }
     return;
   }
   const int threads = num_threads();

@@ -157,6 +157,66 @@ SequenceEval evaluate_sequences(const nn::FusionLstm& model, const ObservationSe
   return ev;
 }
 
+FusionBatchPlan batch_plan(const FusionTrainConfig& cfg) {
+  return FusionBatchPlan{.batch = cfg.batch, .random_start = cfg.random_start, .pool = cfg.bucket_pool, .seed = cfg.seed};
+}
+
+FusionEpochTrain train_fusion_epoch(nn::FusionLstm& model, nn::Adam& adam, const ObservationSet& train,
+                                    std::span<const FusionBatch> batches, const FusionTrainConfig& cfg,
+                                    ProgressBar* bar) {
+  nn::ParamStore& store = model.store();
+  const nn::NllOptions loss_opt = training_loss(cfg.class_weights ? target_class_weights(train) : std::vector<float>{});
+  nn::Tape tape;
+  StepTally tally;
+  FusionEpochTrain out;
+  for (size_t bi = 0; bi < batches.size(); ++bi) {
+    const FusionBatch& fb = batches[bi];
+    const int64_t T = fb.steps();  // the batch runs until its longest remainder ends
+    // Truncated BPTT: one optimizer step per segment; the state carried
+    // into the next segment is detached (Lstm::operator() returns it so).
+    nn::Lstm::State state = model.lstm().zero_state(static_cast<int64_t>(fb.seqs.size()));
+    for (int64_t t0 = 0; t0 < T; t0 += cfg.segment) {
+      // Rows whose sequence has ended are dropped (they would only nap and
+      // add no loss): the rows still running are the batch's first n.
+      const int64_t n = fb.rows_at(t0);
+      for (size_t k = 0; k < state.h.size(); ++k) {
+        state.h[k] = state.h[k].rows_view(0, n);
+        state.c[k] = state.c[k].rows_view(0, n);
+      }
+      const std::span<const size_t> seqs(fb.seqs.data(), static_cast<size_t>(n));
+      const std::span<const int64_t> starts(fb.starts.data(), static_cast<size_t>(n));
+      const int64_t t1 = std::min(T, t0 + cfg.segment);
+      const SequenceBatch b = make_sequence_batch(train, seqs, starts, t0, t1, cfg.mntd);
+      out.observed += b.observed;
+      out.processed += n * (t1 - t0);
+      const bool any_target = std::any_of(b.target.begin(), b.target.end(), [](int32_t t) { return t >= 0; });
+      if (!any_target) {  // nothing to learn here: only carry the state on
+        nn::NoGrad no_grad;
+        model.forward(nullptr, b.x, state, b.step, b.reset);
+        continue;
+      }
+      store.zero_grad();
+      const nn::Var logits = model.forward(&tape, b.x, state, b.step, b.reset);
+      const nn::Var loss = nn::cross_entropy(logits, b.target, loss_opt);
+      tape.backward(loss);
+      tape.clear();
+      if (cfg.clip_grad_norm > 0) nn::clip_grad_norm(store, cfg.clip_grad_norm);
+      adam.step();
+      ++out.optimizer_steps;
+      tally.add(logits.value.data(), b.target);
+    }
+    if (bar) {
+      char status[96];
+      std::snprintf(status, sizeof status, "loss %.4f acc %.3f", tally.loss(), tally.accuracy());
+      bar->update(static_cast<int64_t>(bi + 1), status);
+    }
+  }
+  out.loss = tally.loss();
+  out.accuracy = tally.accuracy();
+  out.mean_accuracy = tally.mean_accuracy();
+  return out;
+}
+
 FusionTrainResult train_fusion(nn::FusionLstm& model, const ObservationSet& train, const ObservationSet& val,
                                const FusionTrainConfig& cfg) {
   namespace fs = std::filesystem;
@@ -183,70 +243,23 @@ FusionTrainResult train_fusion(nn::FusionLstm& model, const ObservationSet& trai
     result.stopped_early = es.at("stopped");
   }
   const int start_epoch = log.start_epoch();
-  const nn::NllOptions loss_opt = training_loss(cfg.class_weights ? target_class_weights(train) : std::vector<float>{});
 
-  const size_t nbatches = (train.size() + cfg.batch - 1) / cfg.batch;
-  nn::Tape tape;
   for (int epoch = start_epoch; epoch < cfg.epochs && !result.stopped_early; ++epoch) {
-    // The epoch's shuffle and start points depend on (seed, epoch) alone, so
-    // a resumed run sees exactly the batches of an uninterrupted one.
-    nn::Rng rng(cfg.seed * 1000003ull + static_cast<uint64_t>(epoch));
-    std::vector<size_t> order(train.size());
-    std::iota(order.begin(), order.end(), size_t{0});
-    for (size_t i = order.size(); i > 1; --i) std::swap(order[i - 1], order[rng.below(i)]);
-    std::vector<int64_t> start_of(train.size(), 0);
-    if (cfg.random_start)
-      for (size_t s : order) start_of[s] = static_cast<int64_t>(rng.below(static_cast<uint64_t>(train.length(s))));
+    // The epoch's batches depend on (seed, epoch) alone, so a resumed run
+    // sees exactly the batches of an uninterrupted one.
+    const std::vector<FusionBatch> batches = plan_fusion_batches(train, batch_plan(cfg), epoch);
     adam.set_lr(nn::exponential_lr(cfg.lr, cfg.lr_decay, epoch));
-
     ProgressBar bar("epoch " + std::to_string(epoch + 1) + "/" + std::to_string(cfg.epochs),
-                    static_cast<int64_t>(nbatches), cfg.progress ? stderr : nullptr);
-    StepTally tally;
-    int64_t observed = 0;
-    for (size_t bi = 0; bi < nbatches; ++bi) {
-      const size_t first = bi * cfg.batch, last = std::min(train.size(), first + cfg.batch);
-      const std::span<const size_t> seqs(order.data() + first, last - first);
-      std::vector<int64_t> starts(seqs.size());
-      int64_t T = 0;  // the batch runs until its longest remainder ends
-      for (size_t r = 0; r < seqs.size(); ++r) {
-        starts[r] = start_of[seqs[r]];
-        T = std::max(T, train.length(seqs[r]) - starts[r]);
-      }
-      // Truncated BPTT: one optimizer step per segment; the state carried
-      // into the next segment is detached (Lstm::operator() returns it so).
-      nn::Lstm::State state = model.lstm().zero_state(static_cast<int64_t>(seqs.size()));
-      for (int64_t t0 = 0; t0 < T; t0 += cfg.segment) {
-        const SequenceBatch b = make_sequence_batch(train, seqs, starts, t0, std::min(T, t0 + cfg.segment), cfg.mntd);
-        observed += b.observed;
-        const bool any_target = std::any_of(b.target.begin(), b.target.end(), [](int32_t t) { return t >= 0; });
-        if (!any_target) {  // nothing to learn here: only carry the state on
-          nn::NoGrad no_grad;
-          model.forward(nullptr, b.x, state, b.step, b.reset);
-          continue;
-        }
-        store.zero_grad();
-        const nn::Var logits = model.forward(&tape, b.x, state, b.step, b.reset);
-        const nn::Var loss = nn::cross_entropy(logits, b.target, loss_opt);
-        tape.backward(loss);
-        tape.clear();
-        if (cfg.clip_grad_norm > 0) nn::clip_grad_norm(store, cfg.clip_grad_norm);
-        adam.step();
-        tally.add(logits.value.data(), b.target);
-      }
-      if (cfg.progress) {
-        char status[96];
-        std::snprintf(status, sizeof status, "loss %.4f acc %.3f", tally.loss(), tally.accuracy());
-        bar.update(static_cast<int64_t>(bi + 1), status);
-      }
-    }
+                    static_cast<int64_t>(batches.size()), cfg.progress ? stderr : nullptr);
+    const FusionEpochTrain tr = train_fusion_epoch(model, adam, train, batches, cfg, cfg.progress ? &bar : nullptr);
     const double train_seconds = bar.elapsed_seconds();
     FusionEpoch e;
     e.epoch = epoch + 1;
     e.lr = adam.lr();
-    e.train_loss = tally.loss();
-    e.train_accuracy = tally.accuracy();
-    e.train_mean_accuracy = tally.mean_accuracy();
-    e.steps_per_second = train_seconds > 0 ? observed / train_seconds : 0;
+    e.train_loss = tr.loss;
+    e.train_accuracy = tr.accuracy;
+    e.train_mean_accuracy = tr.mean_accuracy;
+    e.steps_per_second = train_seconds > 0 ? tr.observed / train_seconds : 0;
     if (with_val) record_validation(e, evaluate_sequences(model, val, cfg.val_batch, cfg.segment, cfg.mntd));
     e.seconds = bar.elapsed_seconds();
     if (cfg.progress) {

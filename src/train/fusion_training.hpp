@@ -3,7 +3,8 @@
 // IV-B): sequence to sequence from a cell's observations to its labels, with
 // the MNTD infinite (a sequence is the cell's observations only, so napping
 // through unobserved frames is implicit), mini-batches of 32 sequences, each
-// from a random start point to its end, unrolled with truncated BPTT over
+// from a random start point to its end (bucketed by remaining length:
+// fusion_batches.hpp), unrolled with truncated BPTT over
 // segments of a fixed length (the state carried into the next segment
 // detached, shorter sequences masked), 100 epochs of Adam with lr 0.001
 // decayed by 0.95 per epoch, NLL loss. Validation steps every validation
@@ -16,9 +17,16 @@
 #include "mapping/mntd.hpp"
 #include "nn/models/fusion_lstm.hpp"
 #include "nn/weights_io.hpp"
+#include "train/fusion_batches.hpp"
 #include "train/observations.hpp"
 
+namespace roctomap::nn {
+class Adam;
+}
+
 namespace roctomap {
+
+class ProgressBar;
 
 struct FusionTrainConfig {
   // Optimisation (the paper: batch 32, 100 epochs, lr 0.001, decay 0.95).
@@ -33,6 +41,10 @@ struct FusionTrainConfig {
   // for object recall (docs/DESIGN.md, "Fusion training").
   bool class_weights = false;
   bool random_start = true;     // each sequence from a random start point (else from 0)
+  // Length bucketing (fusion_batches.hpp): batches per pool of sequences
+  // sorted by remaining length; 0: plain shuffled batches (each runs to its
+  // longest remainder, mostly padding).
+  int bucket_pool = 64;
   // The training MNTD: the state resets when a sequence's gap between two
   // observations exceeds it. The paper trains with MNTD = infinity (off).
   mapping::Mntd mntd = mapping::Mntd::infinite();
@@ -85,6 +97,21 @@ SequenceEval evaluate_sequences(const nn::FusionLstm& model, const ObservationSe
 // epoch's without a validation set).
 FusionTrainResult train_fusion(nn::FusionLstm& model, const ObservationSet& train, const ObservationSet& val,
                                const FusionTrainConfig& cfg);
+
+// One epoch of training over `batches` (no validation, nothing written; the
+// bench times exactly this): per batch, segments of cfg.segment steps, each an
+// optimizer step on the rows still running. Advances `bar` per batch when given.
+struct FusionEpochTrain {
+  double loss = 0, accuracy = 0, mean_accuracy = 0;
+  int64_t observed = 0;         // observation steps trained
+  int64_t processed = 0;        // row-steps run (observed + padding)
+  int64_t optimizer_steps = 0;
+};
+FusionEpochTrain train_fusion_epoch(nn::FusionLstm& model, nn::Adam& adam, const ObservationSet& train,
+                                    std::span<const FusionBatch> batches, const FusionTrainConfig& cfg,
+                                    ProgressBar* bar = nullptr);
+// The batch plan of a training config (batch, random_start, bucket_pool, seed).
+FusionBatchPlan batch_plan(const FusionTrainConfig& cfg);
 
 // --- Batches (exposed for the tests) ---------------------------------------
 // Steps [t0, t1) of a mini-batch, time-major for FusionLstm::forward: row b
