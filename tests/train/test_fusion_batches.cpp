@@ -65,7 +65,9 @@ TEST(FusionBatches, EverySequenceOnceRowsLongestFirst) {
         EXPECT_GE(b.starts[r], 0);
         EXPECT_LT(b.starts[r], set.length(b.seqs[r]));
         EXPECT_EQ(b.remaining[r], set.length(b.seqs[r]) - b.starts[r]);
-        if (r > 0) EXPECT_LE(b.remaining[r], b.remaining[r - 1]) << "pool " << pool;
+        if (r > 0) {
+          EXPECT_LE(b.remaining[r], b.remaining[r - 1]) << "pool " << pool;
+        }
       }
       // rows_at: the rows with a remainder beyond t.
       for (int64_t t : {int64_t{0}, b.steps() / 2, b.steps()}) {
