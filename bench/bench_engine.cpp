@@ -33,6 +33,7 @@
 #include <string>
 #include <vector>
 
+#include "core/thread_governor.hpp"
 #include "fusion_epoch_row.hpp"
 #include "nn/gemm.hpp"
 #include "nn/models/fusion_lstm.hpp"
@@ -151,6 +152,7 @@ double sgemm_gflops() {
 }  // namespace
 
 int main(int argc, char** argv) {
+  roctomap::core::set_adaptive_threads(false);  // rows run at the thread count they name
   std::string row;
   int threads = 0, warmup = -1, reps = -1, pool = -1;
   std::string observations, sequences_out;

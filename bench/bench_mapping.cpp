@@ -1,6 +1,6 @@
 // bench_mapping: one mapping workload per invocation, one JSON line on stdout.
 //
-//   bench_mapping --row NAME --threads T [--scans S]
+//   bench_mapping --row NAME --threads T [--scans S] [--adaptive]
 //
 // Rows (bench/README.md describes each):
 //   map_insert_scan  OccupancyMap::insert against plain OctoMap
@@ -16,7 +16,11 @@
 //                    pooling per cell, Nap-LSTM fusion with an untrained
 //                    LSTM), on S consecutive paper-preset scans into one map.
 //                    ms per stage and total; reference_ms is PCL's clustering
-//                    (cluster_reference) against our cluster_ms.
+//                    (cluster_reference) against our cluster_ms. With
+//                    --adaptive each scan's thread count (up to T) is chosen
+//                    by core::ThreadGovernor as `roctomap infer` does by
+//                    default; mean_ms (probes included) and one_thread_scans
+//                    say what that cost and chose.
 //
 // Medians over the S scans (default 20). The scans are simulated first and
 // not timed.
@@ -31,6 +35,7 @@
 #include <string>
 #include <vector>
 
+#include "core/thread_governor.hpp"
 #include "mapping/clustering.hpp"
 #include "mapping/detector.hpp"
 #include "mapping/occupancy.hpp"
@@ -163,7 +168,9 @@ void map_insert_scan(int threads, int count) {
       double(ref.memoryUsage()) / double(leaves), double(ours_ret.memory_bytes()) / double(leaves), rss);
 }
 
-void map_scan_end_to_end(int threads, int count) {
+// adaptive: each scan's thread count (up to `threads`) chosen by a
+// ThreadGovernor from the scans' times, as `roctomap infer` does by default.
+void map_scan_end_to_end(int threads, int count, bool adaptive) {
   const auto scans = paper_scans(count);
   const mapping::Detector detector(mapping::DetectorConfig{}, 1);  // untrained weights: the timing is the same
   nn::ParamStore store;
@@ -174,12 +181,17 @@ void map_scan_end_to_end(int threads, int count) {
   mapping::SemanticMap map(cfg, &lstm);
   std::vector<double> ground, cluster, network, transform, insert, pooling, fusion, total, pcl;
   double clusters = 0, pcl_clusters = 0;
+  core::ThreadGovernor governor({.max_threads = threads});
+  std::vector<int> used;
   for (const auto& s : scans) {
+    if (adaptive) omp_set_num_threads(governor.threads());
+    used.push_back(omp_get_max_threads());
     const auto t0 = std::chrono::steady_clock::now();
     const mapping::ScanDetection det = detector.detect(s.sensor);
     mapping::ScanTimings tm;
     map.integrate(s.sensor, s.pose, det, s.sensor.time, s.sensor.index, &tm);
     total.push_back(ms_since(t0));
+    if (adaptive) governor.record(total.back() * 1e-3);
     ground.push_back(det.timings.ground_ms);
     cluster.push_back(det.timings.cluster_ms);
     network.push_back(det.timings.network_ms);
@@ -200,20 +212,23 @@ void map_scan_end_to_end(int threads, int count) {
     pcl_clusters += double(ref.size()) / scans.size();
   }
   const double rss = peak_rss_mib();
+  omp_set_num_threads(threads);
+  double mean_ms = 0, one_thread_scans = 0;
+  for (size_t i = 0; i < total.size(); ++i) mean_ms += total[i] / total.size(), one_thread_scans += used[i] == 1;
   std::printf(
       "{\"bench\": \"map_scan_end_to_end\", \"side\": \"ours\", \"threads\": %d, \"omp_threads\": %d, \"scans\": %d, "
-      "\"ms\": %.3f, \"ground_ms\": %.3f, \"cluster_ms\": %.3f, \"network_ms\": %.3f, \"transform_ms\": %.3f, "
+      "\"adaptive\": %s, \"mean_ms\": %.3f, \"one_thread_scans\": %.0f, \"ms\": %.3f, \"ground_ms\": %.3f, \"cluster_ms\": %.3f, \"network_ms\": %.3f, \"transform_ms\": %.3f, "
       "\"insert_ms\": %.3f, \"pooling_ms\": %.3f, \"fusion_ms\": %.3f, \"clusters\": %.1f, "
       "\"reference_ms\": %.3f, \"reference_clusters\": %.1f, \"cluster_ratio\": %.3f, \"cells\": %zu, "
       "\"map_bytes\": %zu, \"peak_rss_mib\": %.1f}\n",
-      threads, omp_get_max_threads(), count, median(total), median(ground), median(cluster), median(network),
+      threads, omp_get_max_threads(), count, adaptive ? "true" : "false", mean_ms, one_thread_scans, median(total), median(ground), median(cluster), median(network),
       median(transform), median(insert), median(pooling), median(fusion), clusters, median(pcl), pcl_clusters,
       median(cluster) / median(pcl), map.num_cells(), map.memory_bytes(), rss);
 }
 
 [[noreturn]] void usage(const char* msg) {
   if (msg) std::fprintf(stderr, "bench_mapping: %s\n", msg);
-  std::fprintf(stderr, "usage: bench_mapping --row map_insert_scan|map_scan_end_to_end --threads T [--scans S]\n");
+  std::fprintf(stderr, "usage: bench_mapping --row map_insert_scan|map_scan_end_to_end --threads T [--scans S] [--adaptive]\n");
   std::exit(2);
 }
 
@@ -222,6 +237,7 @@ void map_scan_end_to_end(int threads, int count) {
 int main(int argc, char** argv) {
   std::string row;
   int threads = 1, scans = 20;
+  bool adaptive = false;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     auto value = [&]() -> std::string {
@@ -231,6 +247,7 @@ int main(int argc, char** argv) {
     if (a == "--row") row = value();
     else if (a == "--threads") threads = std::stoi(value());
     else if (a == "--scans") scans = std::stoi(value());
+    else if (a == "--adaptive") adaptive = true;
     else if (a == "-h" || a == "--help") usage(nullptr);
     else usage(("unknown argument " + a).c_str());
   }
@@ -239,7 +256,7 @@ int main(int argc, char** argv) {
   if (row == "map_insert_scan")
     map_insert_scan(threads, scans);
   else if (row == "map_scan_end_to_end")
-    map_scan_end_to_end(threads, scans);
+    map_scan_end_to_end(threads, scans, adaptive);
   else
     usage(row.empty() ? "--row is required" : ("unknown row " + row).c_str());
   return 0;

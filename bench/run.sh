@@ -12,7 +12,7 @@ here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 build_dir=build
 json=0
 threads="1 2"
-all_rows="pointnet_train_step pointnet_infer_scan lstm_train_step lstm_infer_cells fusion_train_epoch map_insert_scan map_scan_end_to_end"
+all_rows="pointnet_train_step pointnet_infer_scan lstm_train_step lstm_infer_cells fusion_train_epoch map_insert_scan map_scan_end_to_end map_scan_loaded"
 rows="$all_rows"
 python=/usr/bin/python3  # Debian's python3-torch is installed for the system interpreter
 
@@ -106,10 +106,28 @@ for t in $threads; do
   done
   # Mapping rows: one process each, the reference (plain OctoMap, PCL) inside it.
   for row in $mapping_rows; do
+    [[ "$row" == map_scan_loaded ]] && continue
     echo "run.sh: $row, $t thread(s) ..." >&2
     OMP_NUM_THREADS="$t" "$bench_mapping" --row "$row" --threads "$t" >>"$results/mapping.jsonl"
   done
 done
+
+# A shared computer: the end-to-end scan while one other process keeps a core
+# busy, with the default (thread count chosen per scan, up to all cores), all
+# cores fixed, and one thread fixed; means over 60 scans, probes included.
+if [[ " $mapping_rows " == *" map_scan_loaded "* ]]; then
+  cores=$(nproc)
+  echo "run.sh: map_scan_loaded (one busy process beside us) ..." >&2
+  yes >/dev/null &
+  busy=$!
+  trap 'kill $busy 2>/dev/null; rm -rf "$results"' EXIT
+  for mode in "adaptive $cores --adaptive" "fixed $cores" "fixed 1"; do
+    set -- $mode
+    OMP_NUM_THREADS="$2" "$bench_mapping" --row map_scan_end_to_end --threads "$2" --scans 60 ${3:-} |
+      sed "s/\"bench\": \"map_scan_end_to_end\"/\"bench\": \"map_scan_loaded\", \"mode\": \"$1\"/" >>"$results/mapping.jsonl"
+  done
+  kill $busy 2>/dev/null || true
+fi
 
 "$python" - "$results/ours.jsonl" "$results/reference.jsonl" "$json" "$results/mapping.jsonl" <<'EOF'
 import json
@@ -147,6 +165,17 @@ def print_mapping():
                        f"fusion {r['fusion_ms']:.1f} ms; {r['clusters']:.0f} clusters (PCL {r['reference_clusters']:.0f})")
             print(f"| map_scan_end_to_end (reference: clustering only) | {r['threads']} | {r['ms']:.1f} | "
                   f"{r['reference_ms']:.1f} | {r['cluster_ratio']:.2f} (clustering) | {details} |")
+    loaded = {(r["mode"], r["threads"]): r for r in mapping if r["bench"] == "map_scan_loaded"}
+    if loaded:
+        one = loaded.get(("fixed", 1))
+        for (mode, t), r in loaded.items():
+            if (mode, t) == ("fixed", 1):
+                continue
+            what = "default (chosen per scan)" if mode == "adaptive" else f"{t} threads fixed"
+            extra = f"; {r['one_thread_scans']:.0f} of {r['scans']} scans on one thread" if mode == "adaptive" else ""
+            print(f"| map_scan_loaded, {what}, one busy process (reference: 1 thread fixed) | {t} | "
+                  f"{r['mean_ms']:.1f} | {one['mean_ms']:.1f} | {r['mean_ms'] / one['mean_ms']:.2f} | "
+                  f"means over {r['scans']} scans{extra} |")
 
 
 if not ours:

@@ -7,3 +7,5 @@ target_include_directories(roctomap_core SYSTEM PUBLIC ${HDF5_INCLUDE_DIRS})
 target_link_libraries(roctomap_core PUBLIC roctomap_options hdf5::hdf5 ${HDF5_C_LIBRARIES})
 # cairo stays behind core's own headers (image.hpp, canvas.hpp, plot.hpp).
 target_link_libraries(roctomap_core PRIVATE PkgConfig::CAIRO)
+# OpenMP: the thread governor sets the thread count of the runs it governs.
+target_link_libraries(roctomap_core PRIVATE OpenMP::OpenMP_CXX)

@@ -5,6 +5,7 @@
 #include <CLI/CLI.hpp>
 #include <exception>
 
+#include "core/thread_governor.hpp"
 #include "infer/commands.hpp"
 
 int main(int argc, char** argv) {
@@ -16,11 +17,16 @@ int main(int argc, char** argv) {
   app.set_version_flag("--version", "roctomap 0.1.0");
   app.require_subcommand(1);
   int threads = 0;
-  app.add_option("--threads", threads, "OpenMP threads (default: all cores)")->check(CLI::NonNegativeNumber);
+  app.add_option("--threads", threads,
+                 "OpenMP threads, fixed (default: up to all cores, each scan of a mapping run on the count "
+                 "measured fastest on this machine at the time)")->check(CLI::NonNegativeNumber);
   bool verbose = false;
   app.add_flag("-v,--verbose", verbose, "Debug logging");
   app.parse_complete_callback([&] {
-    if (threads > 0) omp_set_num_threads(threads);
+    if (threads > 0) {
+      omp_set_num_threads(threads);
+      roctomap::core::set_adaptive_threads(false);
+    }
     spdlog::set_level(verbose ? spdlog::level::debug : spdlog::level::info);
     spdlog::set_pattern("[%H:%M:%S] %^%l%$ %v");
   });

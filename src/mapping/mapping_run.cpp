@@ -32,6 +32,9 @@ double day_time_offset(const std::string& root, const std::string& seq, double p
 int64_t map_days(const std::string& root, const std::vector<std::string>& days, const Detector& detector,
                  SemanticMap& map, const MapRunConfig& config, const MapRunCallbacks& callbacks) {
   int64_t frame = config.first_frame;
+  // Each scan's thread count chosen from the scans' times
+  // (core/thread_governor.hpp); the caller's count is restored at the end.
+  core::GovernedThreads threads(config.adaptive_threads);
   double previous = std::nan("");
   const size_t stride = std::max<size_t>(1, config.scan_stride);
   for (const std::string& name : days) {
@@ -48,10 +51,12 @@ int64_t map_days(const std::string& root, const std::vector<std::string>& days, 
     if (callbacks.day_start) callbacks.day_start(day);
     for (size_t i = 0; i < seq.size(); i += stride) {
       const data::Scan scan = seq.scan(i);
+      std::optional<core::GovernedThreads::Unit> unit(std::in_place, threads);
       const ScanDetection detection = detector.detect(scan);
       const double time = day.offset + seq.time(i);
       ScanTimings timings;
       const ScanObservations& obs = map.integrate(scan, seq.pose(i), detection, time, frame, &timings);
+      unit.reset();  // the callbacks are not the scan's time
       if (callbacks.scan) callbacks.scan(ScanRecord{day, i / stride, scan, detection, obs, timings, time, frame});
       ++frame;
     }

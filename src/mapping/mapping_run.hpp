@@ -13,6 +13,7 @@
 #include <string>
 #include <vector>
 
+#include "core/thread_governor.hpp"
 #include "data/class_map.hpp"
 #include "data/semantickitti.hpp"
 #include "mapping/detector.hpp"
@@ -35,6 +36,11 @@ struct MapRunConfig {
   int64_t first_frame = 0;  // run frame number of the first scan (to continue a loaded map)
   size_t scan_stride = 1;   // map every k-th scan only
   data::ClassMap class_map = data::default_semantickitti_class_map();
+  // Choose each scan's thread count (up to OpenMP's current count) from the
+  // scans' times; the results are the same for every count. Off: every scan
+  // runs on OpenMP's current count. By default on unless the user fixed the
+  // count (--threads N).
+  bool adaptive_threads = core::adaptive_threads();
 };
 
 struct ScanRecord {

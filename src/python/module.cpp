@@ -5,6 +5,7 @@
 #include <stdexcept>
 
 #include "core/hdf5_io.hpp"
+#include "core/thread_governor.hpp"
 #include "data/types.hpp"
 #include "nn/weights_io.hpp"
 #include "python/bindings.hpp"
@@ -52,6 +53,7 @@ PYBIND11_MODULE(_roctomap, m) {
   m.def("set_threads", [](int n) {
     if (n < 1) throw std::invalid_argument("set_threads: n must be at least 1");
     omp_set_num_threads(n);
+    roctomap::core::set_adaptive_threads(false);
   }, py::arg("n"), "OpenMP threads of the detector, the map and the engine (the command line's --threads)");
   m.def("get_threads", [] { return omp_get_max_threads(); });
   rp::bind_errors(m);

@@ -6,6 +6,7 @@
 #include "nn/optim.hpp"
 #include "nn/weights_io.hpp"
 #include "core/classes.hpp"
+#include "core/thread_governor.hpp"
 #include "train/class_sampler.hpp"
 #include "train/progress.hpp"
 #include "train/training_log.hpp"
@@ -136,6 +137,9 @@ std::vector<DetectorEpoch> train_detector(nn::PointNet& model, const std::vector
                                                   : (train.size() + cfg.batch - 1) / cfg.batch;
   const size_t draws = cfg.steps_per_epoch > 0 ? nbatches * cfg.batch : train.size();
   nn::Tape tape;
+  // Each step's thread count chosen from the steps' times per point (the
+  // weights are the same bits for every count; core/thread_governor.hpp).
+  core::GovernedThreads threads(cfg.adaptive_threads);
   for (int epoch = start_epoch; epoch < cfg.epochs; ++epoch) {
     // Each epoch's shuffle and augmentation depend on (seed, epoch) alone, so
     // a resumed run sees exactly the batches of an uninterrupted one.
@@ -150,6 +154,7 @@ std::vector<DetectorEpoch> train_detector(nn::PointNet& model, const std::vector
     for (size_t bi = 0; bi < nbatches; ++bi) {
       const size_t first = bi * cfg.batch, last = std::min(order.size(), first + cfg.batch);
       ClusterBatch b = make_batch(train, order, first, last, cfg.augment ? &rng : nullptr, cfg.augmentation);
+      core::GovernedThreads::Unit unit(threads, static_cast<double>(b.segment.size()));
       store.zero_grad();
       nn::PointNet::Output out = model.forward(&tape, b.points, b.segment, static_cast<int64_t>(last - first));
       nn::Var loss = nn::cross_entropy(out.logits, b.labels, loss_opt);

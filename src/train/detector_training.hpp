@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "core/thread_governor.hpp"
 #include "nn/models/pointnet.hpp"
 #include "train/cluster_augment.hpp"
 #include "train/synthetic_objects.hpp"
@@ -38,6 +39,10 @@ struct DetectorTrainConfig {
   std::string out_dir;
   bool resume = false;         // continue from DIR/checkpoint.h5
   bool progress = true;
+  // Each step's thread count (up to OpenMP's current count) chosen from the
+  // steps' times; the weights are the same for every count. On unless the
+  // user fixed the count (--threads N).
+  bool adaptive_threads = core::adaptive_threads();
 };
 
 struct DetectorEpoch {

@@ -12,6 +12,7 @@
 
 #include "nn/optim.hpp"
 #include "core/classes.hpp"
+#include "core/thread_governor.hpp"
 #include "train/progress.hpp"
 #include "train/training_log.hpp"
 
@@ -169,6 +170,9 @@ FusionEpochTrain train_fusion_epoch(nn::FusionLstm& model, nn::Adam& adam, const
   nn::Tape tape;
   StepTally tally;
   FusionEpochTrain out;
+  // Each segment's thread count chosen from the segments' times per row-step
+  // (the weights are the same bits for every count; core/thread_governor.hpp).
+  core::GovernedThreads threads(cfg.adaptive_threads);
   for (size_t bi = 0; bi < batches.size(); ++bi) {
     const FusionBatch& fb = batches[bi];
     const int64_t T = fb.steps();  // the batch runs until its longest remainder ends
@@ -186,6 +190,7 @@ FusionEpochTrain train_fusion_epoch(nn::FusionLstm& model, nn::Adam& adam, const
       const std::span<const size_t> seqs(fb.seqs.data(), static_cast<size_t>(n));
       const std::span<const int64_t> starts(fb.starts.data(), static_cast<size_t>(n));
       const int64_t t1 = std::min(T, t0 + cfg.segment);
+      core::GovernedThreads::Unit unit(threads, static_cast<double>(n * (t1 - t0)));
       const SequenceBatch b = make_sequence_batch(train, seqs, starts, t0, t1, cfg.mntd);
       out.observed += b.observed;
       out.processed += n * (t1 - t0);

@@ -14,6 +14,7 @@
 #include <string>
 #include <vector>
 
+#include "core/thread_governor.hpp"
 #include "mapping/mntd.hpp"
 #include "nn/models/fusion_lstm.hpp"
 #include "nn/weights_io.hpp"
@@ -58,6 +59,10 @@ struct FusionTrainConfig {
   std::string out_dir;
   bool resume = false;          // continue from DIR/checkpoint.h5 when present
   bool progress = true;
+  // Each step's thread count (up to OpenMP's current count) chosen from the
+  // steps' times; the weights are the same for every count. On unless the
+  // user fixed the count (--threads N).
+  bool adaptive_threads = core::adaptive_threads();
 };
 
 struct FusionEpoch {

@@ -2,6 +2,7 @@
 // resumed from its checkpoint ends with exactly the weights of an
 // uninterrupted one.
 #include <gtest/gtest.h>
+#include <omp.h>
 
 #include <filesystem>
 
@@ -86,4 +87,36 @@ TEST(DetectorTraining, ResumeReachesTheWeightsOfAnUninterruptedRun) {
   EXPECT_EQ(differing, 0u) << "parameters differ after resume";
   fs::remove_all(straight);
   fs::remove_all(resumed);
+}
+
+// The weights do not depend on the thread count, fixed or chosen step by step
+// by the thread governor: choosing it changes only the time.
+TEST(DetectorTraining, SameWeightsOnOneThreadAndOnThreadsChosenPerStep) {
+  SyntheticObjectConfig sim;
+  sim.max_points = 64;
+  const auto train = simulate_object_set(24, sim, 1);
+  const auto val = simulate_object_set(4, sim, 2);
+  const int caller = omp_get_max_threads();
+  auto run = [&](const fs::path& dir, int threads, bool adaptive) {
+    omp_set_num_threads(threads);
+    nn::ParamStore store;
+    nn::PointNet model(store);
+    nn::Rng rng(3);
+    model.init(rng);
+    DetectorTrainConfig cfg = small_config(dir, 2);
+    cfg.steps_per_epoch = 12;
+    cfg.adaptive_threads = adaptive;
+    train_detector(model, train, val, cfg);
+    EXPECT_EQ(omp_get_max_threads(), threads) << "the caller's thread count is restored";
+    return trained_weights(dir);
+  };
+  const fs::path one = fresh_dir("one_thread"), chosen = fresh_dir("chosen_threads");
+  const std::vector<float> a = run(one, 1, false), b = run(chosen, 2, true);
+  omp_set_num_threads(caller);
+  ASSERT_EQ(a.size(), b.size());
+  size_t differing = 0;
+  for (size_t i = 0; i < a.size(); ++i) differing += a[i] != b[i];
+  EXPECT_EQ(differing, 0u);
+  fs::remove_all(one);
+  fs::remove_all(chosen);
 }
