@@ -41,6 +41,11 @@ void add_train_fusion(CLI::App& train) {
   cmd->add_option("--segment", o->train.segment, "Truncated BPTT: steps per unrolled segment")
       ->capture_default_str()
       ->check(CLI::PositiveNumber);
+  cmd->add_option("--bucket-pool", o->train.bucket_pool,
+                  "Length bucketing: batches per pool sorted by remaining length (0: plain shuffled batches; "
+                  "faster, but trains another model)")
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
   cmd->add_option("--clip", o->train.clip_grad_norm, "Gradient-norm clipping (0: off)")->capture_default_str();
   cmd->add_option("--patience", o->train.patience,
                   "Early stopping: epochs without a better validation mean accuracy (0: off)")

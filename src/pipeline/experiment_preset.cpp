@@ -59,6 +59,7 @@ json experiment_settings_json(const ExperimentConfig& c) {
             {"lr_decay", c.fusion.lr_decay},
             {"batch", c.fusion.batch},
             {"segment", c.fusion.segment},
+            {"bucket_pool", c.fusion.bucket_pool},
             {"patience", c.fusion.patience},
             {"clip", c.fusion.clip_grad_norm},
             {"class_weights", c.fusion.class_weights}}},

@@ -44,8 +44,10 @@ struct FusionTrainConfig {
   bool random_start = true;     // each sequence from a random start point (else from 0)
   // Length bucketing (fusion_batches.hpp): batches per pool of sequences
   // sorted by remaining length; 0: plain shuffled batches (each runs to its
-  // longest remainder, mostly padding).
-  int bucket_pool = 64;
+  // longest remainder, mostly padding). Off by default: bucketed (64) trains
+  // an epoch about 4x faster but the small preset's Table I drops (Nap-LSTM
+  // mean IoU 53.9 -> 44.9; docs/DESIGN.md, "Fusion training speed").
+  int bucket_pool = 0;
   // The training MNTD: the state resets when a sequence's gap between two
   // observations exceeds it. The paper trains with MNTD = infinity (off).
   mapping::Mntd mntd = mapping::Mntd::infinite();
