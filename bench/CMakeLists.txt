@@ -16,3 +16,9 @@ set_target_properties(bench_mapping PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_
 add_executable(bench_view_cells ${CMAKE_CURRENT_SOURCE_DIR}/bench_view_cells.cpp)
 target_link_libraries(bench_view_cells PRIVATE roctomap_mapping)
 set_target_properties(bench_view_cells PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+
+# The 16-bit cell states' rounding error on a real map's fp32 states
+# (docs/DESIGN.md, "16-bit cell states").
+add_executable(state_precision_error ${CMAKE_CURRENT_SOURCE_DIR}/state_precision_error.cpp)
+target_link_libraries(state_precision_error PRIVATE roctomap_mapping)
+set_target_properties(state_precision_error PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})

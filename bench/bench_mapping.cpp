@@ -1,6 +1,6 @@
 // bench_mapping: one mapping workload per invocation, one JSON line on stdout.
 //
-//   bench_mapping --row NAME --threads T [--scans S]
+//   bench_mapping --row NAME --threads T [--scans S] [--state-precision fp32|fp16|bf16]
 //
 // Rows (bench/README.md describes each):
 //   map_insert_scan  OccupancyMap::insert against plain OctoMap
@@ -16,7 +16,12 @@
 //                    pooling per cell, Nap-LSTM fusion with an untrained
 //                    LSTM), on S consecutive paper-preset scans into one map.
 //                    ms per stage and total; reference_ms is PCL's clustering
-//                    (cluster_reference) against our cluster_ms.
+//                    (cluster_reference) against our cluster_ms. The map keeps
+//                    its cell states in --state-precision (default: the map's
+//                    default); payload_bytes_per_cell is its payload per cell,
+//                    and fusion_fp32_ms the fusion of the same observations
+//                    into a second map with fp32 states, in the same process
+//                    (fusion_ratio_vs_fp32 = fusion_ms / fusion_fp32_ms).
 //
 // Medians over the S scans (default 20). The scans are simulated first and
 // not timed.
@@ -28,6 +33,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -163,7 +169,7 @@ void map_insert_scan(int threads, int count) {
       double(ref.memoryUsage()) / double(leaves), double(ours_ret.memory_bytes()) / double(leaves), rss);
 }
 
-void map_scan_end_to_end(int threads, int count) {
+void map_scan_end_to_end(int threads, int count, mapping::StatePrecision precision) {
   const auto scans = paper_scans(count);
   const mapping::Detector detector(mapping::DetectorConfig{}, 1);  // untrained weights: the timing is the same
   nn::ParamStore store;
@@ -171,15 +177,20 @@ void map_scan_end_to_end(int threads, int count) {
   nn::Rng rng(2);
   lstm.init(rng);
   mapping::SemanticMapConfig cfg;  // nap fusion, 300 s retention
+  cfg.state_precision = precision;
   mapping::SemanticMap map(cfg, &lstm);
-  std::vector<double> ground, cluster, network, transform, insert, pooling, fusion, total, pcl;
+  mapping::SemanticMapConfig cfg32 = cfg;
+  cfg32.state_precision = mapping::StatePrecision::kF32;
+  mapping::SemanticMap map32(cfg32, &lstm);  // the same observations fused with fp32 states
+  std::vector<double> ground, cluster, network, transform, insert, pooling, fusion, fusion32, total, pcl;
   double clusters = 0, pcl_clusters = 0;
   for (const auto& s : scans) {
     const auto t0 = std::chrono::steady_clock::now();
     const mapping::ScanDetection det = detector.detect(s.sensor);
     mapping::ScanTimings tm;
-    map.integrate(s.sensor, s.pose, det, s.sensor.time, s.sensor.index, &tm);
+    const mapping::ScanObservations& obs = map.integrate(s.sensor, s.pose, det, s.sensor.time, s.sensor.index, &tm);
     total.push_back(ms_since(t0));
+    fusion32.push_back(map32.fuse(obs));
     ground.push_back(det.timings.ground_ms);
     cluster.push_back(det.timings.cluster_ms);
     network.push_back(det.timings.network_ms);
@@ -205,15 +216,20 @@ void map_scan_end_to_end(int threads, int count) {
       "\"ms\": %.3f, \"ground_ms\": %.3f, \"cluster_ms\": %.3f, \"network_ms\": %.3f, \"transform_ms\": %.3f, "
       "\"insert_ms\": %.3f, \"pooling_ms\": %.3f, \"fusion_ms\": %.3f, \"clusters\": %.1f, "
       "\"reference_ms\": %.3f, \"reference_clusters\": %.1f, \"cluster_ratio\": %.3f, \"cells\": %zu, "
-      "\"map_bytes\": %zu, \"peak_rss_mib\": %.1f}\n",
+      "\"map_bytes\": %zu, \"state_precision\": \"%s\", \"payload_bytes_per_cell\": %zu, "
+      "\"fusion_fp32_ms\": %.3f, \"fusion_ratio_vs_fp32\": %.3f, \"map_bytes_fp32\": %zu, \"peak_rss_mib\": %.1f}\n",
       threads, omp_get_max_threads(), count, median(total), median(ground), median(cluster), median(network),
       median(transform), median(insert), median(pooling), median(fusion), clusters, median(pcl), pcl_clusters,
-      median(cluster) / median(pcl), map.num_cells(), map.memory_bytes(), rss);
+      median(cluster) / median(pcl), map.num_cells(), map.memory_bytes(),
+      mapping::state_precision_name(precision).c_str(), map.payload_bytes_per_cell(), median(fusion32),
+      median(fusion) / median(fusion32), map32.memory_bytes(), rss);
 }
 
 [[noreturn]] void usage(const char* msg) {
   if (msg) std::fprintf(stderr, "bench_mapping: %s\n", msg);
-  std::fprintf(stderr, "usage: bench_mapping --row map_insert_scan|map_scan_end_to_end --threads T [--scans S]\n");
+  std::fprintf(stderr,
+               "usage: bench_mapping --row map_insert_scan|map_scan_end_to_end --threads T [--scans S] "
+               "[--state-precision fp32|fp16|bf16]\n");
   std::exit(2);
 }
 
@@ -222,6 +238,7 @@ void map_scan_end_to_end(int threads, int count) {
 int main(int argc, char** argv) {
   std::string row;
   int threads = 1, scans = 20;
+  std::string precision = mapping::state_precision_name(mapping::SemanticMapConfig{}.state_precision);
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     auto value = [&]() -> std::string {
@@ -231,6 +248,7 @@ int main(int argc, char** argv) {
     if (a == "--row") row = value();
     else if (a == "--threads") threads = std::stoi(value());
     else if (a == "--scans") scans = std::stoi(value());
+    else if (a == "--state-precision") precision = value();
     else if (a == "-h" || a == "--help") usage(nullptr);
     else usage(("unknown argument " + a).c_str());
   }
@@ -239,7 +257,11 @@ int main(int argc, char** argv) {
   if (row == "map_insert_scan")
     map_insert_scan(threads, scans);
   else if (row == "map_scan_end_to_end")
-    map_scan_end_to_end(threads, scans);
+    try {
+      map_scan_end_to_end(threads, scans, mapping::parse_state_precision(precision));
+    } catch (const std::invalid_argument& e) {
+      usage(e.what());
+    }
   else
     usage(row.empty() ? "--row is required" : ("unknown row " + row).c_str());
   return 0;

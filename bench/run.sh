@@ -5,7 +5,8 @@
 # and prints Markdown tables (or, with --json, one JSON object per row).
 # Builds nothing: build bench_engine and bench_mapping first. See bench/README.md.
 #
-#   bench/run.sh [--build-dir DIR] [--json] [--threads "1 2"] [--rows "ROW ..."]
+#   bench/run.sh [--build-dir DIR] [--json] [--threads "1 2"] [--rows "ROW ..."] [--state-precision P]
+# (--state-precision: the cell states of map_scan_end_to_end, fp32, fp16 or bf16; default the map's.)
 set -euo pipefail
 
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
@@ -14,10 +15,11 @@ json=0
 threads="1 2"
 all_rows="pointnet_train_step pointnet_infer_scan lstm_train_step lstm_infer_cells fusion_train_epoch map_insert_scan map_scan_end_to_end"
 rows="$all_rows"
+precision_args=()
 python=/usr/bin/python3  # Debian's python3-torch is installed for the system interpreter
 
 usage() {
-  sed -n '2,8p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'
+  sed -n '2,9p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'
   exit "${1:-0}"
 }
 
@@ -29,6 +31,8 @@ while [[ $# -gt 0 ]]; do
     --json) json=1; shift ;;
     --threads) threads="$2"; shift 2 ;;
     --rows) rows="$2"; shift 2 ;;
+    --state-precision) [[ $# -ge 2 ]] || { echo "run.sh: --state-precision needs fp32, fp16 or bf16" >&2; exit 2; }
+                       precision_args=(--state-precision "$2"); shift 2 ;;
     -h|--help) usage 0 ;;
     *) echo "run.sh: unknown argument '$1'" >&2; usage 2 ;;
   esac
@@ -107,7 +111,9 @@ for t in $threads; do
   # Mapping rows: one process each, the reference (plain OctoMap, PCL) inside it.
   for row in $mapping_rows; do
     echo "run.sh: $row, $t thread(s) ..." >&2
-    OMP_NUM_THREADS="$t" "$bench_mapping" --row "$row" --threads "$t" >>"$results/mapping.jsonl"
+    extra=()
+    [[ "$row" == map_scan_end_to_end ]] && extra=("${precision_args[@]}")
+    OMP_NUM_THREADS="$t" "$bench_mapping" --row "$row" --threads "$t" "${extra[@]}" >>"$results/mapping.jsonl"
   done
 done
 
@@ -144,7 +150,9 @@ def print_mapping():
         elif r["bench"] == "map_scan_end_to_end":
             details = (f"ground {r['ground_ms']:.1f}, clustering {r['cluster_ms']:.1f}, network {r['network_ms']:.1f}, "
                        f"transform {r['transform_ms']:.1f}, insertion {r['insert_ms']:.1f}, pooling {r['pooling_ms']:.1f}, "
-                       f"fusion {r['fusion_ms']:.1f} ms; {r['clusters']:.0f} clusters (PCL {r['reference_clusters']:.0f})")
+                       f"fusion {r['fusion_ms']:.1f} ms; {r['clusters']:.0f} clusters (PCL {r['reference_clusters']:.0f}); "
+                       f"{r['state_precision']} states, {r['payload_bytes_per_cell']} B per cell, fusion "
+                       f"{r['fusion_ratio_vs_fp32']:.2f} x the fp32 states' ({r['fusion_fp32_ms']:.1f} ms)")
             print(f"| map_scan_end_to_end (reference: clustering only) | {r['threads']} | {r['ms']:.1f} | "
                   f"{r['reference_ms']:.1f} | {r['cluster_ratio']:.2f} (clustering) | {details} |")
 

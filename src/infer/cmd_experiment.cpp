@@ -13,7 +13,7 @@ namespace {
 
 struct ExperimentOptions {
   std::string preset = "small", out, data, kitti, pretrain = "kitti", train_days = "01-07", test_days = "08-14",
-              mntd = "1d";
+              mntd = "1d", state_precision;
   int mix_sim = -1;
   uint64_t seed = 1;
   int days = 14, scans_per_day = 0, azimuth_steps = 0, fusion_epochs = -1, detector_epochs = -1,
@@ -41,6 +41,7 @@ void run(const ExperimentOptions& o) {
   c.train_days = o.train_days;
   c.test_days = o.test_days;
   c.mntd = o.mntd;
+  if (!o.state_precision.empty()) c.state_precision = o.state_precision;
   c.seed = o.seed;
   c.pretrain.seed = c.finetune.seed = o.seed;
   c.sim_days = o.days;
@@ -85,6 +86,10 @@ void add_experiment(CLI::App& app) {
   cmd->add_option("--train-days", o->train_days, "Training days")->capture_default_str();
   cmd->add_option("--test-days", o->test_days, "Test days")->capture_default_str();
   cmd->add_option("--mntd", o->mntd, "Nap-LSTM MNTD at test time")->capture_default_str();
+  cmd->add_option("--state-precision", o->state_precision,
+                  "LSTM states of the test maps' cells: fp32, fp16 or bf16 (default: " +
+                      pipeline::experiment_preset("small").state_precision + ")")
+      ->check(CLI::IsMember({"fp32", "fp16", "bf16"}));
   cmd->add_option("--seed", o->seed, "Seed of the simulation and the training")->capture_default_str();
   cmd->add_option("--days", o->days, "Simulated days")->capture_default_str()->check(CLI::Range(2, 365));
   cmd->add_option("--scans-per-day", o->scans_per_day, "Simulated scans per day (0: the preset's)");

@@ -14,7 +14,8 @@ namespace roctomap::cli {
 namespace {
 
 struct InferOptions {
-  std::string data, days = "all", out, model, detector, fusion, fusion_type = "nap", mntd = "1d", load_map;
+  std::string data, days = "all", out, model, detector, fusion, fusion_type = "nap", mntd = "1d", load_map,
+              state_precision = mapping::state_precision_name(mapping::SemanticMapConfig{}.state_precision);
   double resolution = 0.4, max_range = 60.0, retention = 300.0;
   size_t scan_stride = 1;
   bool exports = true, progress = true, resume = false;
@@ -50,6 +51,7 @@ void run_infer_command(const InferOptions& o) {
     models.detector = pipeline::load_detector(o.detector);
     models.fusion = pipeline::load_fusion(o.fusion);
   }
+  map.state_precision = mapping::parse_state_precision(o.state_precision);  // bundles do not carry one
   pipeline::InferConfig cfg;
   cfg.data_root = o.data;
   cfg.days = data::parse_day_list(o.days, data::list_sequences(o.data));
@@ -86,6 +88,10 @@ void add_infer(CLI::App& app) {
   cmd->add_option("--fusion-type", o->fusion_type, "nap | lstm | bayes")
       ->capture_default_str()->check(CLI::IsMember({"nap", "lstm", "bayes"}));
   cmd->add_option("--mntd", o->mntd, "Maximum napping time: 100f (frames), 30s, 2h, 1d, inf")->capture_default_str();
+  cmd->add_option("--state-precision", o->state_precision,
+                  "How cells keep their LSTM states: fp32, or fp16 / bf16 (half the memory; the step is fp32). "
+                  "A map given to --load-map keeps its own")
+      ->capture_default_str()->check(CLI::IsMember({"fp32", "fp16", "bf16"}));
   cmd->add_option("--load-map", o->load_map, "Continue from a saved map (map.h5)")->check(CLI::ExistingFile);
   cmd->add_option("--resolution", o->resolution, "Cell size (m)")->capture_default_str()->check(CLI::PositiveNumber);
   cmd->add_option("--max-range", o->max_range, "Ray length limit (m)")->capture_default_str()->check(CLI::PositiveNumber);

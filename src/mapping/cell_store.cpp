@@ -6,12 +6,14 @@
 #include <new>
 #include <stdexcept>
 
+#include "core/half.hpp"
+
 namespace roctomap::mapping {
 
-void CellStore::FreeDeleter::operator()(float* p) const { std::free(p); }
+void CellStore::FreeDeleter::operator()(unsigned char* p) const { std::free(p); }
 
-CellStore::CellStore(int64_t layers, int64_t hidden, int64_t classes, bool with_state)
-    : layers_(layers), hidden_(hidden), classes_(classes), with_state_(with_state) {
+CellStore::CellStore(int64_t layers, int64_t hidden, int64_t classes, bool with_state, StatePrecision precision)
+    : layers_(layers), hidden_(hidden), classes_(classes), with_state_(with_state), precision_(precision) {
   if (classes <= 0 || (with_state && (layers <= 0 || hidden <= 0)))
     throw std::invalid_argument("CellStore: layers, hidden and classes must be positive");
 }
@@ -35,8 +37,7 @@ uint32_t CellStore::find_or_add(uint64_t key) {
   if (keys_.size() >= UINT32_MAX) throw std::length_error("CellStore: more than 2^32 - 1 cells");
   const auto slot = static_cast<uint32_t>(keys_.size());
   if (with_state_ && slot % kChunkSlots == 0) {
-    const size_t bytes = static_cast<size_t>(kChunkSlots * state_floats()) * sizeof(float);
-    auto* p = static_cast<float*>(std::aligned_alloc(64, bytes));
+    auto* p = static_cast<unsigned char*>(std::aligned_alloc(64, chunk_bytes()));
     if (!p) throw std::bad_alloc();
     chunks_.emplace_back(p);
   }
@@ -50,8 +51,38 @@ uint32_t CellStore::find_or_add(uint64_t key) {
   return slot;
 }
 
-void CellStore::zero_state(uint32_t slot) {
-  std::memset(state(slot), 0, static_cast<size_t>(state_floats()) * sizeof(float));
+size_t CellStore::chunk_bytes() const {
+  // aligned_alloc wants a multiple of the alignment.
+  return (kChunkSlots * slot_bytes() + 63) / 64 * 64;
+}
+
+void CellStore::zero_state(uint32_t slot) { std::memset(state(slot), 0, slot_bytes()); }
+
+void CellStore::read_row(uint32_t slot, int64_t row, float* out) const {
+  const auto H = static_cast<size_t>(hidden_);
+  const unsigned char* p = state(slot) + static_cast<size_t>(row) * H * state_value_bytes(precision_);
+  switch (precision_) {
+    case StatePrecision::kF32: std::memcpy(out, p, H * sizeof(float)); break;
+    case StatePrecision::kF16: core::half_to_floats(reinterpret_cast<const uint16_t*>(p), out, H); break;
+    case StatePrecision::kBF16: core::bf16_to_floats(reinterpret_cast<const uint16_t*>(p), out, H); break;
+  }
+}
+
+void CellStore::write_row(uint32_t slot, int64_t row, const float* in) {
+  const auto H = static_cast<size_t>(hidden_);
+  unsigned char* p = state(slot) + static_cast<size_t>(row) * H * state_value_bytes(precision_);
+  switch (precision_) {
+    case StatePrecision::kF32: std::memcpy(p, in, H * sizeof(float)); break;
+    case StatePrecision::kF16: core::floats_to_half_saturated(in, reinterpret_cast<uint16_t*>(p), H); break;
+    case StatePrecision::kBF16: core::floats_to_bf16(in, reinterpret_cast<uint16_t*>(p), H); break;
+  }
+}
+
+void CellStore::read_state(uint32_t slot, float* h, float* c) const {
+  for (int64_t l = 0; l < layers_; ++l) {
+    read_row(slot, l, h + l * hidden_);
+    read_row(slot, layers_ + l, c + l * hidden_);
+  }
 }
 
 std::vector<uint32_t> CellStore::slots_by_key() const {
@@ -62,7 +93,7 @@ std::vector<uint32_t> CellStore::slots_by_key() const {
 }
 
 size_t CellStore::payload_bytes_per_cell() const {
-  return (with_state_ ? state_floats() * sizeof(float) : 0) + classes_ * sizeof(float) + sizeof(uint64_t) +
+  return (with_state_ ? slot_bytes() : 0) + classes_ * sizeof(float) + sizeof(uint64_t) +
          sizeof(double) + 2 * sizeof(int64_t);
 }
 
@@ -71,7 +102,7 @@ size_t CellStore::memory_bytes() const {
   // plus one bucket pointer per bucket.
   const size_t index = index_.size() * (sizeof(void*) + sizeof(uint64_t) + sizeof(uint64_t)) +
                        index_.bucket_count() * sizeof(void*);
-  const size_t state = chunks_.size() * static_cast<size_t>(kChunkSlots * state_floats()) * sizeof(float);
+  const size_t state = chunks_.size() * chunk_bytes();
   return index + state + keys_.capacity() * sizeof(uint64_t) + probs_.capacity() * sizeof(float) +
          last_time_.capacity() * sizeof(double) + last_frame_.capacity() * sizeof(int64_t) +
          observations_.capacity() * sizeof(int64_t);

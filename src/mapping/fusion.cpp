@@ -130,9 +130,9 @@ void Fusion::fuse_lstm(const ScanObservations& obs, std::span<const uint32_t> sl
     for (int64_t l = 0; l < L; ++l) {
       float* hd = h.data() + (l * N + m) * H;
       float* cd = c.data() + (l * N + m) * H;
-      if (keep) {
-        std::memcpy(hd, store.h(s) + l * H, row);
-        std::memcpy(cd, store.c(s) + l * H, row);
+      if (keep) {  // widened from the store's precision
+        store.read_row(s, l, hd);
+        store.read_row(s, L + l, cd);
       } else {
         std::memset(hd, 0, row);
         std::memset(cd, 0, row);
@@ -143,13 +143,14 @@ void Fusion::fuse_lstm(const ScanObservations& obs, std::span<const uint32_t> sl
   // One LSTM step for every observed cell of the scan (parallel inside).
   lstm_->step(obs.features, h, c, probs);
 
-  // Scatter the new states and probabilities back into the cells' slots.
+  // Scatter the new states (rounded to the store's precision) and
+  // probabilities back into the cells' slots.
 #pragma omp parallel for schedule(static) if (N >= 1024)
   for (int64_t m = 0; m < N; ++m) {
     const uint32_t s = slots[m];
     for (int64_t l = 0; l < L; ++l) {
-      std::memcpy(store.h(s) + l * H, h.data() + (l * N + m) * H, row);
-      std::memcpy(store.c(s) + l * H, c.data() + (l * N + m) * H, row);
+      store.write_row(s, l, h.data() + (l * N + m) * H);
+      store.write_row(s, L + l, c.data() + (l * N + m) * H);
     }
     std::memcpy(store.probs(s), probs.data() + m * K, static_cast<size_t>(K) * sizeof(float));
   }

@@ -19,7 +19,7 @@ namespace roctomap::mapping {
 
 struct SemanticMap::Impl {
   Impl(const SemanticMapConfig& config, const nn::FusionLstm* lstm, int64_t layers, int64_t hidden, int64_t classes)
-      : store(layers, hidden, classes, config.fusion != FusionType::kBayes),
+      : store(layers, hidden, classes, config.fusion != FusionType::kBayes, config.state_precision),
         fusion(config.fusion, config.mntd, config.bayes_min_prob, lstm) {}
 
   CellStore store;
@@ -188,8 +188,10 @@ bool SemanticMap::cell_state(const octomap::OcTreeKey& key, std::vector<float>* 
   if (slot < 0 || !s.with_state()) return false;
   const int64_t n = s.layers() * s.hidden();
   const auto i = static_cast<uint32_t>(slot);
-  if (h) h->assign(s.h(i), s.h(i) + n);
-  if (c) c->assign(s.c(i), s.c(i) + n);
+  std::vector<float> hs(static_cast<size_t>(n)), cs(static_cast<size_t>(n));
+  s.read_state(i, hs.data(), cs.data());
+  if (h) *h = std::move(hs);
+  if (c) *c = std::move(cs);
   return true;
 }
 

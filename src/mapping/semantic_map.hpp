@@ -27,6 +27,7 @@
 #include "mapping/detector.hpp"
 #include "mapping/mntd.hpp"
 #include "mapping/occupancy.hpp"
+#include "mapping/state_precision.hpp"
 #include "nn/models/fusion_lstm.hpp"
 
 namespace roctomap::mapping {
@@ -40,6 +41,9 @@ struct SemanticMapConfig {
   FusionType fusion = FusionType::kNap;
   Mntd mntd = Mntd::seconds(86400.0);  // one day (the paper's test setting)
   float bayes_min_prob = 1e-4f;        // clamp of each fused class probability
+  // How the cells keep their LSTM states (nap, lstm): 16 bits halve the
+  // payload; the step itself is fp32 (docs/DESIGN.md, "16-bit cell states").
+  StatePrecision state_precision = StatePrecision::kF16;
 };
 
 // The observations of one scan, one per observed cell (Eq. 7).

@@ -16,10 +16,7 @@ std::vector<CellView> read_map_cells(const std::string& path, double* resolution
   core::QuietHdf5 quiet;
   return core::rethrow_as<data::DataError>([&] {
     const core::Hdf5File f = core::open_file(path);
-    if (!core::has_attr(f, "/", "format") || core::read_attr_string(f, "/", "format") != "roctomap-semantic-map")
-      f.fail("not a semantic map (no attribute format = 'roctomap-semantic-map')");
-    if (const int64_t v = core::read_attr_int(f, "/", "format_version"); v != 1)
-      f.fail("format version " + std::to_string(v) + ", this build reads version 1");
+    map_file::check_format(f);
     OccupancyConfig oc;
     oc.resolution = core::read_attr_f64(f, "/", "resolution");
     if (!(oc.resolution > 0 && std::isfinite(oc.resolution))) f.fail("the resolution is not positive");

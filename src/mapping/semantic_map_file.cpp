@@ -9,18 +9,24 @@
 #include <stdexcept>
 #include <vector>
 
+#include "core/half.hpp"
 #include "core/hdf5_io.hpp"
 #include "data/types.hpp"
 
 namespace roctomap::mapping::map_file {
 namespace {
 
-inline constexpr int kSemanticMapFormatVersion = 1;
+// Version 2 added the root attribute state_precision and /cells/state in it
+// (uint16 bit patterns for fp16 and bf16); version 1 files are fp32.
+inline constexpr int kSemanticMapFormatVersion = 2;
 inline constexpr const char* kSemanticMapFormat = "roctomap-semantic-map";
 constexpr hsize_t kClasses = std::tuple_size_v<decltype(CellView::probs)>;
 
 using core::Dims;
 using core::Hdf5File;
+
+// fp32 states as float32, 16-bit ones as their uint16 bit patterns.
+core::Elem state_elem(StatePrecision p) { return p == StatePrecision::kF32 ? core::Elem::kF32 : core::Elem::kU16; }
 
 void write_config(const Hdf5File& f, const SemanticMap& map, const nn::FusionLstm* lstm, const CellStore& s) {
   const SemanticMapConfig& config = map.config();
@@ -40,21 +46,18 @@ void write_config(const Hdf5File& f, const SemanticMap& map, const nn::FusionLst
   core::write_attr_f64(f, "/", "retention_s", oc.retention_s);
   core::write_attr_i64(f, "/", "state_layers", s.with_state() ? s.layers() : 0);
   core::write_attr_i64(f, "/", "state_hidden", s.with_state() ? s.hidden() : 0);
+  core::write_attr_string(f, "/", "state_precision", state_precision_name(s.precision()));
 }
 
 // The config a map was saved with; checks the LSTM for nap and lstm fusion.
 SemanticMapConfig read_config(const Hdf5File& f, const nn::FusionLstm* lstm) {
-  if (!core::has_attr(f, "/", "format") || core::read_attr_string(f, "/", "format") != kSemanticMapFormat)
-    f.fail(std::string("not a semantic map (no attribute format = '") + kSemanticMapFormat + "')");
-  const int64_t version = core::read_attr_int(f, "/", "format_version");
-  if (version != kSemanticMapFormatVersion)
-    f.fail("format version " + std::to_string(version) + ", this build reads version " +
-           std::to_string(kSemanticMapFormatVersion));
-
+  const int64_t version = check_format(f);
   SemanticMapConfig config;
   try {
     config.fusion = parse_fusion_type(core::read_attr_string(f, "/", "fusion"));
     config.mntd = Mntd::parse(core::read_attr_string(f, "/", "mntd"));
+    config.state_precision = version < 2 ? StatePrecision::kF32
+                                         : parse_state_precision(core::read_attr_string(f, "/", "state_precision"));
   } catch (const std::invalid_argument& e) {
     f.fail(e.what());
   }
@@ -115,20 +118,36 @@ void read_payload(const Hdf5File& f, CellStore& s) {
     s.observations(i) = c.observations[i];
   }
   if (!s.with_state()) return;
-  // [n, 2, L, H]: h then c per cell, read chunk by chunk of the store.
+  // [n, 2, L, H]: h then c per cell in the map's precision, read chunk by chunk of the store.
   const auto L = static_cast<hsize_t>(s.layers()), H = static_cast<hsize_t>(s.hidden());
-  const core::Dataset d = core::open_dataset(f, "/cells/state", core::Elem::kF32, {n, 2, L, H});
+  const StatePrecision p = s.precision();
+  const core::Dataset d = core::open_dataset(f, "/cells/state", state_elem(p), {n, 2, L, H});
   for (hsize_t b = 0; b < n; b += CellStore::kChunkSlots) {
     const hsize_t count = std::min<hsize_t>(CellStore::kChunkSlots, n - b);
-    float* block = s.h(static_cast<uint32_t>(b));
+    void* block = s.state_data(static_cast<uint32_t>(b));
     core::read_rows(f, d, b, count, block);
-    for (hsize_t i = 0; i < count * 2 * L * H; ++i)
-      if (!std::isfinite(block[i]))
-        f.fail("the LSTM state of cell " + std::to_string(b + i / (2 * L * H)) + " is not finite");
+    const auto* f32 = static_cast<const float*>(block);
+    const auto* u16 = static_cast<const uint16_t*>(block);
+    for (hsize_t i = 0; i < count * 2 * L * H; ++i) {
+      const bool finite = p == StatePrecision::kF32   ? std::isfinite(f32[i])
+                          : p == StatePrecision::kF16 ? core::half_is_finite(u16[i])
+                                                      : core::bf16_is_finite(u16[i]);
+      if (!finite) f.fail("the LSTM state of cell " + std::to_string(b + i / (2 * L * H)) + " is not finite");
+    }
   }
 }
 
 }  // namespace
+
+int64_t check_format(const Hdf5File& f) {
+  if (!core::has_attr(f, "/", "format") || core::read_attr_string(f, "/", "format") != kSemanticMapFormat)
+    f.fail(std::string("not a semantic map (no attribute format = '") + kSemanticMapFormat + "')");
+  const int64_t version = core::read_attr_int(f, "/", "format_version");
+  if (version < 1 || version > kSemanticMapFormatVersion)
+    f.fail("format version " + std::to_string(version) + ", this build reads versions 1 to " +
+           std::to_string(kSemanticMapFormatVersion));
+  return version;
+}
 
 CellColumns read_cell_columns(const Hdf5File& f) {
   const hsize_t n = core::dataset_length(f, "/cells/keys");
@@ -188,9 +207,10 @@ void save(const std::string& path, const SemanticMap& map, const nn::FusionLstm*
       if (!s.with_state()) return;
       // [n, 2, L, H]: h then c per cell, written chunk by chunk of the store.
       const auto L = static_cast<hsize_t>(s.layers()), H = static_cast<hsize_t>(s.hidden());
-      const core::Dataset d = core::create_dataset(f, "/cells/state", core::Elem::kF32, {n, 2, L, H});
+      const core::Dataset d = core::create_dataset(f, "/cells/state", state_elem(s.precision()), {n, 2, L, H});
       for (hsize_t b = 0; b < n; b += CellStore::kChunkSlots)
-        core::write_rows(f, d, b, std::min<hsize_t>(CellStore::kChunkSlots, n - b), s.h(static_cast<uint32_t>(b)));
+        core::write_rows(f, d, b, std::min<hsize_t>(CellStore::kChunkSlots, n - b),
+                         s.state_data(static_cast<uint32_t>(b)));
     });
   } catch (const core::Hdf5Error& e) {
     throw std::runtime_error(std::string("cannot save the map: ") + e.what());

@@ -24,6 +24,10 @@ using PartsOf = MapParts (*)(SemanticMap& map);
 void save(const std::string& path, const SemanticMap& map, const nn::FusionLstm* lstm, const CellStore& store);
 std::unique_ptr<SemanticMap> load(const std::string& path, const nn::FusionLstm* lstm, PartsOf parts_of);
 
+// Refuses a file that is not a semantic map or has a format version this
+// build does not read; returns the version (1: fp32 states only).
+int64_t check_format(const core::Hdf5File& f);
+
 // The /cells columns but the LSTM states, checked cell by cell (an OcTree
 // key, probabilities in [0, 1], a finite time, a non-negative count): shared
 // with read_map_cells (semantic_map_cells.cpp), which reads maps without an LSTM.

@@ -82,7 +82,7 @@ std::vector<StageTime> run_experiment(const ExperimentConfig& c) {
   const json map_in = {{"detector", core::file_fingerprint(det_weights)},
                        {"fusion", core::file_fingerprint(fusion_weights)},
                        {"data", data_fp}, {"days", test_days}, {"stride", c.test_scan_stride}, {"mntd", c.mntd},
-                       {"sweep", c.mntd_sweep}};
+                       {"sweep", c.mntd_sweep}, {"state_precision", c.state_precision}};
   times.push_back(run_stage("map test days", maps_dir, map_in, [&](bool) {
     return map_test_days_stage(c, root, test_days, det_weights, fusion_weights, maps_dir, resolution);
   }));

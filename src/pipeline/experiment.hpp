@@ -25,6 +25,7 @@
 #include <string>
 #include <vector>
 
+#include "mapping/semantic_map.hpp"
 #include "pipeline/stage.hpp"
 #include "train/detector_training.hpp"
 #include "train/fusion_training.hpp"
@@ -56,6 +57,8 @@ struct ExperimentConfig {
   double background_fraction = 0.1;  // of the background-only cells recorded for training
   // Test
   std::string mntd = "1d";
+  // The test maps' cell states (mapping/state_precision.hpp): fp32, fp16, bf16.
+  std::string state_precision = mapping::state_precision_name(mapping::SemanticMapConfig{}.state_precision);
   std::vector<std::string> mntd_sweep{"1f", "10f", "100f", "200f", "500f", "1000f", "1d"};
   size_t test_scan_stride = 1;
   bool progress = true;

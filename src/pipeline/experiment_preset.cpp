@@ -64,6 +64,7 @@ json experiment_settings_json(const ExperimentConfig& c) {
             {"class_weights", c.fusion.class_weights}}},
           {"background_fraction", c.background_fraction},
           {"mntd", c.mntd},
+          {"state_precision", c.state_precision},
           {"mntd_sweep", c.mntd_sweep},
           {"test_scan_stride", c.test_scan_stride}};
 }

@@ -35,6 +35,7 @@ std::vector<MapOutput> map_outputs(const ExperimentConfig& c, const std::string&
     o.config.occupancy.resolution = resolution;
     o.config.fusion = type;
     o.config.mntd = mapping::Mntd::parse(mntd);
+    o.config.state_precision = mapping::parse_state_precision(c.state_precision);
     o.out_dir = (fs::path(maps_dir) / name).string();
     o.save_map = full;
     o.write_exports = full;

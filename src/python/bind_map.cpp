@@ -39,8 +39,9 @@ void check_config(const mapping::SemanticMapConfig& c) {
 }
 
 mapping::SemanticMapConfig make_config(double resolution, const std::string& fusion, const std::string& mntd,
-                                       double retention, double max_range) {
+                                       double retention, double max_range, const std::string& state_precision) {
   mapping::SemanticMapConfig c;
+  c.state_precision = mapping::parse_state_precision(state_precision);
   c.occupancy.resolution = resolution;
   c.occupancy.max_range = max_range;
   c.occupancy.retention_s = retention;
@@ -64,10 +65,11 @@ auto setter(Set set) {
 std::string fusion_of(const mapping::SemanticMapConfig& c) { return mapping::fusion_type_name(c.fusion); }
 
 std::string config_repr(const mapping::SemanticMapConfig& c) {
-  char buf[200];
-  std::snprintf(buf, sizeof buf, "MapConfig(resolution=%g, fusion='%s', mntd='%s', retention=%g, max_range=%g)",
+  char buf[240];
+  std::snprintf(buf, sizeof buf,
+                "MapConfig(resolution=%g, fusion='%s', mntd='%s', retention=%g, max_range=%g, state_precision='%s')",
                 c.occupancy.resolution, mapping::fusion_type_name(c.fusion).c_str(), c.mntd.str().c_str(),
-                c.occupancy.retention_s, c.occupancy.max_range);
+                c.occupancy.retention_s, c.occupancy.max_range, mapping::state_precision_name(c.state_precision).c_str());
   return buf;
 }
 
@@ -76,8 +78,10 @@ void bind_config(py::module_& m) {
                                          "Settings of a semantic map; the defaults are `roctomap infer`'s")
       .def(py::init(&make_config), py::arg("resolution") = 0.4, py::arg("fusion") = "nap", py::arg("mntd") = "1d",
            py::arg("retention") = 300.0, py::arg("max_range") = 60.0,
+           py::arg("state_precision") = mapping::state_precision_name(mapping::SemanticMapConfig{}.state_precision),
            "resolution (m), fusion 'nap' | 'lstm' | 'bayes', MNTD ('100f', '30s', '2h', '1d', 'inf'), retention (s: "
-           "how long an occupied cell stays when rays pass through it), max_range (m)")
+           "how long an occupied cell stays when rays pass through it), max_range (m), state_precision "
+           "'fp32' | 'fp16' | 'bf16' (how cells keep their LSTM states; the step is fp32)")
       .def_property("resolution", [](const mapping::SemanticMapConfig& c) { return c.occupancy.resolution; },
                     setter<double>([](mapping::SemanticMapConfig& c, double v) { c.occupancy.resolution = v; }))
       .def_property("max_range", [](const mapping::SemanticMapConfig& c) { return c.occupancy.max_range; },
@@ -90,6 +94,11 @@ void bind_config(py::module_& m) {
       .def_property("mntd", [](const mapping::SemanticMapConfig& c) { return c.mntd.str(); },
                     setter<std::string>([](mapping::SemanticMapConfig& c, const std::string& v) {
                       c.mntd = mapping::Mntd::parse(v);
+                    }))
+      .def_property("state_precision",
+                    [](const mapping::SemanticMapConfig& c) { return mapping::state_precision_name(c.state_precision); },
+                    setter<std::string>([](mapping::SemanticMapConfig& c, const std::string& v) {
+                      c.state_precision = mapping::parse_state_precision(v);
                     }))
       .def("__repr__", &config_repr);
 }
@@ -245,6 +254,7 @@ void bind_map(py::module_& m) {
       .def_property_readonly("resolution", [](const PyMap& p) { return p.map->config().occupancy.resolution; })
       .def_readwrite("next_frame", &PyMap::next_frame, "Run frame that integrate gives the next scan by default")
       .def_property_readonly("memory_bytes", [](const PyMap& p) { return p.map->memory_bytes(); })
+      .def_property_readonly("payload_bytes_per_cell", [](const PyMap& p) { return p.map->payload_bytes_per_cell(); })
       .def("__len__", [](const PyMap& p) { return p.map->num_cells(); })
       .def("__repr__", [](const PyMap& p) {
         return "<roctomap.SemanticMap " + std::to_string(p.map->num_cells()) + " cells, " + config_repr(p.map->config()) + ">";

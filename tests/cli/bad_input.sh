@@ -44,6 +44,9 @@ fresh() { rm -rf "$work/d"; cp -r "$work/good" "$work/d"; rm -rf "$work/out"; }
 infer() { "$bin" --threads 1 infer --data "$work/d" --days all --detector "${weights:-$det}" --fusion-type bayes --out "$work/out" --quiet "$@"; }
 bin0="$work/d/sequences/01/velodyne/000000.bin"
 
+fresh
+row "unknown state precision" "state-precision.*fp8 not in" -- infer --state-precision fp8
+
 fresh; truncate -s -5 "$bin0"
 row "truncated .bin (size not a multiple of 16)" "000000\.bin.*multiple of 16" -- infer
 fresh; $py -c "import numpy as n,sys; a=n.fromfile(sys.argv[1],n.float32); a[5]=n.nan; a.tofile(sys.argv[1])" "$bin0"

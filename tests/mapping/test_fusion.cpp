@@ -4,8 +4,10 @@
 
 #include <cmath>
 #include <cstring>
+#include <utility>
 #include <vector>
 
+#include "core/half.hpp"
 #include "mapping/cell_store.hpp"
 #include "mapping/fusion.hpp"
 #include "nn/models/fusion_lstm.hpp"
@@ -78,26 +80,39 @@ TEST(BayesUpdate, NoClassReachesZeroSoTheMapCanChangeItsMind) {
 
 // ---------------------------------------------------------------- cell store
 
+// h and c [layers][hidden] of a slot, in fp32.
+std::pair<std::vector<float>, std::vector<float>> state_of(const CellStore& s, uint32_t slot) {
+  std::vector<float> h(static_cast<size_t>(s.layers() * s.hidden())), c(h.size());
+  s.read_state(slot, h.data(), c.data());
+  return {h, c};
+}
+
 TEST(CellStore, SlotsZeroStateAndKeyOrder) {
   CellStore s(2, 128, 4, true);
   // More than one chunk, keys given in descending order.
   const int n = static_cast<int>(CellStore::kChunkSlots) + 10;
+  std::vector<float> row(128, 0.0f);
   for (int i = 0; i < n; ++i) {
     const uint32_t slot = s.find_or_add(uint64_t(n - i) * 7);
     ASSERT_EQ(slot, uint32_t(i));
-    for (int j = 0; j < 2 * 128; ++j) ASSERT_EQ(s.h(slot)[j], 0.0f);
-    for (int j = 0; j < 2 * 128; ++j) ASSERT_EQ(s.c(slot)[j], 0.0f);
+    const auto [h, c] = state_of(s, slot);
+    for (int j = 0; j < 2 * 128; ++j) ASSERT_EQ(h[j], 0.0f);
+    for (int j = 0; j < 2 * 128; ++j) ASSERT_EQ(c[j], 0.0f);
     EXPECT_EQ(s.observations(slot), 0);
-    s.h(slot)[0] = float(i);
-    s.c(slot)[255] = -float(i);
+    row[0] = float(i), row[127] = 0.0f;
+    s.write_row(slot, 0, row.data());  // h of layer 0
+    row[0] = 0.0f, row[127] = -float(i);
+    s.write_row(slot, 3, row.data());  // c of layer 1
   }
   EXPECT_EQ(s.size(), size_t(n));
   EXPECT_EQ(s.find_or_add(7u * n), 0u);  // existing
   EXPECT_EQ(s.find(7u * 5), n - 5);
   EXPECT_EQ(s.find(3), -1);
   for (int i = 0; i < n; ++i) {
-    EXPECT_EQ(s.h(i)[0], float(i));
-    EXPECT_EQ(s.c(i)[255], -float(i));
+    const auto [h, c] = state_of(s, i);
+    EXPECT_EQ(h[0], float(i));
+    EXPECT_EQ(c[255], -float(i));
+    EXPECT_EQ(static_cast<const float*>(s.state_data(i))[0], float(i));  // as stored: h first
   }
   const auto order = s.slots_by_key();
   for (size_t i = 1; i < order.size(); ++i) EXPECT_LT(s.key(order[i - 1]), s.key(order[i]));
@@ -106,6 +121,49 @@ TEST(CellStore, SlotsZeroStateAndKeyOrder) {
   EXPECT_GE(s.memory_bytes(), 2u * CellStore::kChunkSlots * 2048u);
   CellStore b(0, 0, 4, false);
   EXPECT_EQ(b.payload_bytes_per_cell(), 16u + 32u);
+}
+
+// 16-bit stores round what they are given to nearest even and give it back
+// widened, row by row, across chunks; the payload is 1 KiB of state plus the rest.
+TEST(CellStore, SixteenBitStatesRoundAndWiden) {
+  nn::Rng rng(9);
+  for (const StatePrecision p : {StatePrecision::kF16, StatePrecision::kBF16}) {
+    SCOPED_TRACE(state_precision_name(p));
+    CellStore s(2, 128, 4, true, p);
+    const auto narrow = [p](float v) { return p == StatePrecision::kF16 ? core::float_to_half(v) : core::float_to_bf16(v); };
+    const auto widen = [p](uint16_t v) { return p == StatePrecision::kF16 ? core::half_to_float(v) : core::bf16_to_float(v); };
+    const uint32_t n = CellStore::kChunkSlots + 3;
+    std::vector<std::vector<float>> given(n);
+    for (uint32_t i = 0; i < n; ++i) {
+      ASSERT_EQ(s.find_or_add(i), i);
+      given[i].resize(4 * 128);
+      for (float& v : given[i]) v = 3.0f * rng.normal();
+      for (int r = 0; r < 4; ++r) s.write_row(i, r, given[i].data() + r * 128);
+    }
+    for (uint32_t i : {0u, 1u, uint32_t(CellStore::kChunkSlots), n - 1}) {
+      const auto [h, c] = state_of(s, i);
+      const auto* raw = static_cast<const uint16_t*>(s.state_data(i));
+      for (int j = 0; j < 256; ++j) {
+        ASSERT_EQ(raw[j], narrow(given[i][j])) << i << " " << j;
+        ASSERT_EQ(h[j], widen(narrow(given[i][j])));
+        ASSERT_EQ(c[j], widen(narrow(given[i][256 + j])));
+        // Round to nearest: within half a unit in the last place (2^-11 / 2^-8 relative).
+        ASSERT_LE(std::abs(h[j] - given[i][j]), std::abs(given[i][j]) * (p == StatePrecision::kF16 ? 0x1p-11f : 0x1p-8f));
+      }
+    }
+    // A cell state beyond fp16's range is kept at its largest finite value
+    // (bf16 has fp32's range), so the next step sees no inf.
+    std::vector<float> big(128, 1e6f);
+    s.write_row(1, 2, big.data());
+    EXPECT_EQ(state_of(s, 1).second[5], p == StatePrecision::kF16 ? 65504.0f : widen(narrow(1e6f)));
+    s.zero_state(1);
+    EXPECT_EQ(state_of(s, 1).first, std::vector<float>(256, 0.0f));
+    EXPECT_EQ(state_of(s, 1).second, std::vector<float>(256, 0.0f));
+    EXPECT_EQ(s.payload_bytes_per_cell(), 1024u + 16u + 32u);
+    EXPECT_LE(s.payload_bytes_per_cell(), 1100u);  // issue 15: at most 1,100 bytes per cell
+    EXPECT_GE(s.memory_bytes(), 2u * CellStore::kChunkSlots * 1024u);
+    EXPECT_LT(s.memory_bytes(), 2u * CellStore::kChunkSlots * 2048u);
+  }
 }
 
 // ---------------------------------------------------------------- LSTM fusion
@@ -203,11 +261,13 @@ TEST(LstmFusion, NapKeepsWithinMntdAndResetsBeyond) {
   hb = zero, cb = zero;
   single_step(m.lstm, s3.features.data(), hb, cb, pb);  // reset: a fresh step on zeros
   const uint32_t a = store.find(A), b = store.find(B);
+  const auto [sha, sca] = state_of(store, a);
+  const auto [shb, scb] = state_of(store, b);
   for (int j = 0; j < 256; ++j) {
-    EXPECT_NEAR(store.h(a)[j], ha[j], 1e-6);
-    EXPECT_NEAR(store.c(a)[j], ca[j], 1e-6);
-    EXPECT_NEAR(store.h(b)[j], hb[j], 1e-6);
-    EXPECT_NEAR(store.c(b)[j], cb[j], 1e-6);
+    EXPECT_NEAR(sha[j], ha[j], 1e-6);
+    EXPECT_NEAR(sca[j], ca[j], 1e-6);
+    EXPECT_NEAR(shb[j], hb[j], 1e-6);
+    EXPECT_NEAR(scb[j], cb[j], 1e-6);
   }
   for (int k = 0; k < 4; ++k) EXPECT_NEAR(store.probs(b)[k], pb[k], 1e-6);
   EXPECT_EQ(store.observations(a), 2);
@@ -234,10 +294,52 @@ TEST(LstmFusion, PlainLstmResetsAfterOneMissedFrame) {
   single_step(m.lstm, s1.features.data(), ha, ca, pa);  // consecutive frames: continued
   single_step(m.lstm, s2.features.data(), hb, cb, pb);  // frame 1 missed: reset
   const uint32_t a = store.find(A), b = store.find(B);
+  const auto [sha, sca] = state_of(store, a);
+  const auto [shb, scb] = state_of(store, b);
   for (int j = 0; j < 256; ++j) {
-    EXPECT_NEAR(store.h(a)[j], ha[j], 1e-6);
-    EXPECT_NEAR(store.h(b)[j], hb[j], 1e-6);
-    EXPECT_NEAR(store.c(b)[j], cb[j], 1e-6);
+    EXPECT_NEAR(sha[j], ha[j], 1e-6);
+    EXPECT_NEAR(shb[j], hb[j], 1e-6);
+    EXPECT_NEAR(scb[j], cb[j], 1e-6);
+  }
+}
+
+// With a 16-bit store, the fusion is the fp32 step on the state rounded to
+// 16 bits after every step: the same batched steps through an fp32 store
+// whose states are rounded in place after each scan give the same bits.
+TEST(LstmFusion, SixteenBitStoreRoundsBetweenFp32Steps) {
+  Lstm m;
+  for (const StatePrecision p : {StatePrecision::kF16, StatePrecision::kBF16}) {
+    SCOPED_TRACE(state_precision_name(p));
+    nn::Rng rng(6);
+    CellStore store(2, 128, 4, true, p), rounded(2, 128, 4, true), exact(2, 128, 4, true);
+    Fusion fusion(FusionType::kNap, Mntd::infinite(), 1e-4f, &m.lstm);
+    std::vector<float> row(128);
+    for (int t = 0; t < 20; ++t) {
+      const ScanObservations o = make_obs({42, 43, 44}, 0.1 * t, t, rng);
+      fuse(fusion, store, o);
+      fuse(fusion, rounded, o);
+      fuse(fusion, exact, o);
+      for (uint32_t slot = 0; slot < rounded.size(); ++slot)
+        for (int r = 0; r < 4; ++r) {
+          rounded.read_row(slot, r, row.data());
+          for (float& x : row)
+            x = p == StatePrecision::kF16 ? core::half_to_float(core::float_to_half(x))
+                                          : core::bf16_to_float(core::float_to_bf16(x));
+          rounded.write_row(slot, r, row.data());
+        }
+    }
+    float drift = 0;
+    for (uint32_t slot = 0; slot < 3; ++slot) {
+      const auto [sh, sc] = state_of(store, slot);
+      const auto [rh, rc] = state_of(rounded, slot);
+      const auto [eh, ec] = state_of(exact, slot);
+      ASSERT_EQ(sh, rh);
+      ASSERT_EQ(sc, rc);
+      for (int k = 0; k < 4; ++k) ASSERT_EQ(store.probs(slot)[k], rounded.probs(slot)[k]);
+      for (int j = 0; j < 256; ++j) drift = std::max({drift, std::abs(sh[j] - eh[j]), std::abs(sc[j] - ec[j])});
+    }
+    EXPECT_GT(drift, 0.0f);   // the rounding is there ...
+    EXPECT_LT(drift, 0.05f);  // ... and stays small over 20 steps
   }
 }
 

@@ -197,6 +197,7 @@ NapCase run_nap_case(FusionType type, const Mntd& mntd, int64_t f) {
   SemanticMapConfig config;
   config.fusion = type;
   config.mntd = mntd;
+  config.state_precision = StatePrecision::kF32;  // against fp32 references (16 bits: test_map_precision.cpp)
   SemanticMap map(config, &m.lstm);
   OneCell cell;
   const ScanDetection d0 = make_detection({0, 0, 0}, 1, rng), df = make_detection({0, 0, 0}, 1, rng);
@@ -322,7 +323,9 @@ TEST(SemanticMap, BayesFusesTheAveragedProbabilities) {
 TEST(SemanticMap, BatchedFusionEqualsPerCellSteps) {
   TinyLstm m;
   nn::Rng rng(15);
-  SemanticMap map(SemanticMapConfig{}, &m.lstm);
+  SemanticMapConfig config;
+  config.state_precision = StatePrecision::kF32;
+  SemanticMap map(config, &m.lstm);
   const auto pts = random_points(4000, 15, rng);
   std::vector<int32_t> cluster_of(pts.size());
   for (auto& c : cluster_of) c = static_cast<int32_t>(rng.below(9)) - 1;
@@ -488,9 +491,11 @@ void expect_data_error(const std::string& file, const nn::FusionLstm* lstm, cons
   }
 }
 
-// A map of two scans (seed picks them), saved to `file`.
+// A map of two scans (seed picks them) with fp32 states, saved to `file`.
 std::unique_ptr<SemanticMap> saved_map(const nn::FusionLstm* lstm, uint64_t seed, const std::string& file) {
-  auto map = std::make_unique<SemanticMap>(SemanticMapConfig{}, lstm);
+  SemanticMapConfig config;
+  config.state_precision = StatePrecision::kF32;
+  auto map = std::make_unique<SemanticMap>(config, lstm);
   const Scans s = make_scans(2, seed);
   for (int i = 0; i < 2; ++i) map->integrate(s.scans[i], s.poses[i], s.detections[i], i, i);
   map->save(file);
@@ -628,7 +633,8 @@ TEST(SemanticMap, ReportsMemoryAndTimings) {
             << map.memory_bytes() / map.num_cells() << " B/cell, tree " << map.occupancy().memory_bytes() << ")\n"
             << "per scan (ms): transform " << sum.transform_ms * k << ", insert " << sum.insert_ms * k << ", pooling "
             << sum.pooling_ms * k << ", fusion " << sum.fusion_ms * k << ", total " << sum.total_ms * k << "\n";
-  EXPECT_EQ(map.payload_bytes_per_cell(), 2048u + 16u + 32u);
+  // State 2 x 2 x 128 values in the default precision, then probs, key, time, frame, count.
+  EXPECT_EQ(map.payload_bytes_per_cell(), 512u * state_value_bytes(SemanticMapConfig{}.state_precision) + 16u + 32u);
   EXPECT_GT(map.memory_bytes(), map.num_cells() * map.payload_bytes_per_cell());
   EXPECT_EQ(t.insertion.point_key.size(), 0u);
   EXPECT_GT(t.insertion.occupied_updates, 0);

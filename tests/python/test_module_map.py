@@ -122,6 +122,29 @@ def test_save_load_and_occupancy(rm, tiny, tmp_path):
         assert np.any(np.all((lo <= c) & (c <= hi), axis=1)), f"occupied cell {c} is in no occupied leaf"
 
 
+def test_state_precision_round_trips_and_predicts_like_fp32(rm, tiny, tmp_path):
+    fusion = rm.FusionLstm(tiny["fusion"])
+    detector = rm.Detector(tiny["detector"])
+    maps = {}
+    for p in ("fp32", "fp16", "bf16"):
+        m = rm.SemanticMap(rm.MapConfig(state_precision=p), fusion)
+        m.map_days(tiny["data"], "01", detector=detector, progress=False)
+        assert m.config.state_precision == p and f"state_precision='{p}'" in repr(m.config)
+        assert m.payload_bytes_per_cell == (2096 if p == "fp32" else 1072)
+        path = str(tmp_path / f"{p}.h5")
+        m.save(path)
+        back = rm.SemanticMap.load(path, fusion)
+        assert back.config.state_precision == p
+        assert_cells_identical(back.cells(), m.cells(), f"{p} saved and loaded")
+        assert_states_identical(back, m, m.cells()["key"][::10])
+        maps[p] = m
+    ref = maps["fp32"].cells()
+    for p in ("fp16", "bf16"):
+        assert np.abs(maps[p].cells()["probs"] - ref["probs"]).max() < 1e-2, p
+    with pytest.raises(ValueError, match="fp8"):
+        rm.MapConfig(state_precision="fp8")
+
+
 def test_evaluate_matches_cli(rm, tiny, infer_nap, run_cli, tmp_path):
     js = tmp_path / "eval.json"
     run_cli("eval", "--pred", str(infer_nap), "--data", tiny["data"], "--json", str(js))
