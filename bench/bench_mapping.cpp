@@ -217,12 +217,12 @@ void map_scan_end_to_end(int threads, int count, mapping::StatePrecision precisi
       "\"insert_ms\": %.3f, \"pooling_ms\": %.3f, \"fusion_ms\": %.3f, \"clusters\": %.1f, "
       "\"reference_ms\": %.3f, \"reference_clusters\": %.1f, \"cluster_ratio\": %.3f, \"cells\": %zu, "
       "\"map_bytes\": %zu, \"state_precision\": \"%s\", \"payload_bytes_per_cell\": %zu, "
-      "\"fusion_fp32_ms\": %.3f, \"fusion_ratio_vs_fp32\": %.3f, \"map_bytes_fp32\": %zu, \"peak_rss_mib\": %.1f}\n",
+      "\"fusion_fp32_ms\": %.3f, \"fusion_ratio_vs_fp32\": %.3f, \"peak_rss_mib\": %.1f}\n",
       threads, omp_get_max_threads(), count, median(total), median(ground), median(cluster), median(network),
       median(transform), median(insert), median(pooling), median(fusion), clusters, median(pcl), pcl_clusters,
       median(cluster) / median(pcl), map.num_cells(), map.memory_bytes(),
       mapping::state_precision_name(precision).c_str(), map.payload_bytes_per_cell(), median(fusion32),
-      median(fusion) / median(fusion32), map32.memory_bytes(), rss);
+      median(fusion) / median(fusion32), rss);
 }
 
 [[noreturn]] void usage(const char* msg) {
