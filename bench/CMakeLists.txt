@@ -8,5 +8,11 @@ set_target_properties(bench_engine PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_C
 # Mapping benchmarks: bench_mapping runs one mapping workload per invocation
 # against plain OctoMap in the same process and prints one JSON line.
 add_executable(bench_mapping ${CMAKE_CURRENT_SOURCE_DIR}/bench_mapping.cpp)
-target_link_libraries(bench_mapping PRIVATE roctomap_mapping roctomap_sim OpenMP::OpenMP_CXX)
+target_link_libraries(bench_mapping PRIVATE roctomap_mapping roctomap_odometry roctomap_sim OpenMP::OpenMP_CXX)
 set_target_properties(bench_mapping PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+
+# Odometry accuracy: drift on the KITTI raw drive, ATE and day alignment on
+# simulated days with their poses withheld (bench/README.md).
+add_executable(bench_odometry ${CMAKE_CURRENT_SOURCE_DIR}/bench_odometry.cpp)
+target_link_libraries(bench_odometry PRIVATE roctomap_pipeline roctomap_odometry roctomap_data)
+set_target_properties(bench_odometry PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})

@@ -17,6 +17,13 @@
 //                    LSTM), on S consecutive paper-preset scans into one map.
 //                    ms per stage and total; reference_ms is PCL's clustering
 //                    (cluster_reference) against our cluster_ms.
+//   odometry_scan    Lidar odometry (odometry::LidarOdometry, KISS-ICP's
+//                    defaults) on the same S consecutive paper-preset scans
+//                    (about 59,000 points each), and the mapper end to end
+//                    (as map_scan_end_to_end) on them in the same process:
+//                    reference_ms is the mapper's time per scan, ratio =
+//                    odometry ms / mapper ms (target <= 1/3, so localisation
+//                    plus mapping stays real time at 10 Hz).
 //
 // Medians over the S scans (default 20). The scans are simulated first and
 // not timed.
@@ -36,6 +43,7 @@
 #include "mapping/occupancy.hpp"
 #include "mapping/semantic_map.hpp"
 #include "nn/models/fusion_lstm.hpp"
+#include "odometry/lidar_odometry.hpp"
 #include "nn/rng.hpp"
 #include "sim/hdl32_sensor.hpp"
 #include "sim/parking_lot.hpp"
@@ -211,9 +219,51 @@ void map_scan_end_to_end(int threads, int count) {
       median(cluster) / median(pcl), map.num_cells(), map.memory_bytes(), rss);
 }
 
+void odometry_scan(int threads, int count) {
+  const auto scans = paper_scans(count);
+  // The mapper on these scans: the reference.
+  const mapping::Detector detector(mapping::DetectorConfig{}, 1);
+  nn::ParamStore store;
+  nn::FusionLstm lstm(store);
+  nn::Rng rng(2);
+  lstm.init(rng);
+  mapping::SemanticMap map(mapping::SemanticMapConfig{}, &lstm);
+  std::vector<double> mapper, odom_ms, iterations;
+  for (const auto& s : scans) {
+    const auto t0 = std::chrono::steady_clock::now();
+    const mapping::ScanDetection det = detector.detect(s.sensor);
+    map.integrate(s.sensor, s.pose, det, s.sensor.time, s.sensor.index, nullptr);
+    mapper.push_back(ms_since(t0));
+  }
+  // Odometry: the conversion to double points is part of its time.
+  odometry::LidarOdometry odom(odometry::OdometryConfig{});
+  std::vector<Eigen::Vector3d> pts;
+  double points = 0, source = 0, drift = 0;
+  for (const auto& s : scans) {
+    const auto t0 = std::chrono::steady_clock::now();
+    pts.clear();
+    for (size_t i = 0; i < s.sensor.size(); ++i) pts.push_back(s.sensor.point(i).cast<double>());
+    const odometry::FrameResult& r = odom.register_frame(pts);
+    odom_ms.push_back(ms_since(t0));
+    iterations.push_back(r.icp.iterations);
+    points += double(pts.size()) / scans.size();
+    source += double(r.source_points) / scans.size();
+  }
+  // Where the odometry ends against the simulator's poses (a sanity check).
+  const Eigen::Isometry3d rel_true = scans.front().pose.inverse() * scans.back().pose;
+  const Eigen::Isometry3d rel_est = odom.poses().front().inverse() * odom.poses().back();
+  drift = (rel_true.inverse() * rel_est).translation().norm();
+  std::printf(
+      "{\"bench\": \"odometry_scan\", \"side\": \"ours\", \"threads\": %d, \"omp_threads\": %d, \"scans\": %d, "
+      "\"ms\": %.3f, \"reference_ms\": %.3f, \"ratio\": %.3f, \"points\": %.0f, \"source_points\": %.0f, "
+      "\"icp_iterations\": %.1f, \"end_point_error_m\": %.3f}\n",
+      threads, omp_get_max_threads(), count, median(odom_ms), median(mapper), median(odom_ms) / median(mapper), points,
+      source, median(iterations), drift);
+}
+
 [[noreturn]] void usage(const char* msg) {
   if (msg) std::fprintf(stderr, "bench_mapping: %s\n", msg);
-  std::fprintf(stderr, "usage: bench_mapping --row map_insert_scan|map_scan_end_to_end --threads T [--scans S]\n");
+  std::fprintf(stderr, "usage: bench_mapping --row map_insert_scan|map_scan_end_to_end|odometry_scan --threads T [--scans S]\n");
   std::exit(2);
 }
 
@@ -240,6 +290,8 @@ int main(int argc, char** argv) {
     map_insert_scan(threads, scans);
   else if (row == "map_scan_end_to_end")
     map_scan_end_to_end(threads, scans);
+  else if (row == "odometry_scan")
+    odometry_scan(threads, scans);
   else
     usage(row.empty() ? "--row is required" : ("unknown row " + row).c_str());
   return 0;

@@ -12,7 +12,7 @@ here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 build_dir=build
 json=0
 threads="1 2"
-all_rows="pointnet_train_step pointnet_infer_scan lstm_train_step lstm_infer_cells map_insert_scan map_scan_end_to_end"
+all_rows="pointnet_train_step pointnet_infer_scan lstm_train_step lstm_infer_cells map_insert_scan map_scan_end_to_end odometry_scan"
 rows="$all_rows"
 python=/usr/bin/python3  # Debian's python3-torch is installed for the system interpreter
 
@@ -38,7 +38,7 @@ engine_rows=""
 mapping_rows=""
 for row in $rows; do
   case "$row" in
-    map_*) mapping_rows="$mapping_rows $row" ;;
+    map_*|odometry_*) mapping_rows="$mapping_rows $row" ;;
     *) engine_rows="$engine_rows $row" ;;
   esac
 done
@@ -136,6 +136,11 @@ def print_mapping():
                        f"fusion {r['fusion_ms']:.1f} ms; {r['clusters']:.0f} clusters (PCL {r['reference_clusters']:.0f})")
             print(f"| map_scan_end_to_end (reference: clustering only) | {r['threads']} | {r['ms']:.1f} | "
                   f"{r['reference_ms']:.1f} | {r['cluster_ratio']:.2f} (clustering) | {details} |")
+        elif r["bench"] == "odometry_scan":
+            details = (f"{r['points']:.0f} points, {r['source_points']:.0f} registered, {r['icp_iterations']:.0f} ICP "
+                       f"iterations; end-point error {r['end_point_error_m']:.2f} m over the scans")
+            print(f"| odometry_scan (reference: the mapper end to end, same scans) | {r['threads']} | {r['ms']:.1f} | "
+                  f"{r['reference_ms']:.1f} | {r['ratio']:.2f} | {details} |")
 
 
 if not ours:

@@ -175,7 +175,7 @@ std::vector<uint32_t> read_label_file(const std::string& path, size_t expected_c
 }
 
 SemanticKittiSequence SemanticKittiSequence::open(const std::string& root, const std::string& seq,
-                                                  const ClassMap& class_map) {
+                                                  const ClassMap& class_map, const PoseSource& pose_source) {
   SemanticKittiSequence s;
   s.class_map_ = class_map;
   s.dir_ = (fs::path(root) / "sequences" / seq).string();
@@ -210,17 +210,28 @@ SemanticKittiSequence SemanticKittiSequence::open(const std::string& root, const
   const std::string calib = (fs::path(s.dir_) / "calib.txt").string();
   if (fs::exists(calib)) s.tr_ = pose_from_3x4(calib_entry(read_kitti_calib(calib), "Tr", 12, calib), calib, "Tr");
 
-  const std::string poses = (fs::path(s.dir_) / "poses.txt").string();
-  s.poses_ = read_poses(poses, s.tr_);
-  if (s.poses_.size() != scans.size())
+  const std::string poses = pose_source.path.empty() ? (fs::path(s.dir_) / "poses.txt").string() : pose_source.path;
+  if (!(pose_source.optional && pose_source.path.empty() && !fs::exists(poses))) s.poses_ = read_poses(poses, s.tr_);
+  if (!s.poses_.empty() && s.poses_.size() != scans.size())
     throw DataError(poses, "poses.txt has " + std::to_string(s.poses_.size()) + " poses for " +
                                std::to_string(scans.size()) + " scans");
+  if (s.poses_.empty() && !scans.empty() && !pose_source.optional)
+    throw DataError(poses, "poses.txt has 0 poses for " + std::to_string(scans.size()) + " scans");
   const std::string times = (fs::path(s.dir_) / "times.txt").string();
   s.times_ = read_times(times);
   if (s.times_.size() != scans.size())
     throw DataError(times, "times.txt has " + std::to_string(s.times_.size()) + " times for " +
                                std::to_string(scans.size()) + " scans");
   return s;
+}
+
+const Pose& SemanticKittiSequence::pose(size_t i) const {
+  if (poses_.empty()) throw DataError((fs::path(dir_) / "poses.txt").string(), "the sequence has no poses");
+  return poses_.at(i);
+}
+
+bool has_poses_file(const std::string& root, const std::string& seq) {
+  return fs::exists(fs::path(root) / "sequences" / seq / "poses.txt");
 }
 
 Scan SemanticKittiSequence::scan(size_t i) const {

@@ -28,6 +28,15 @@
 
 namespace roctomap::data {
 
+// Where SemanticKittiSequence::open takes the poses from: the sequence's own
+// poses.txt (path empty), another poses file (estimated poses kept outside the
+// user's data folder), or, with optional, none when SEQ/poses.txt is absent
+// (odometry, which estimates them; pose() then throws).
+struct PoseSource {
+  std::string path;
+  bool optional = false;
+};
+
 class SemanticKittiSequence {
  public:
   // Opens ROOT/sequences/SEQ and validates everything but the scan and label
@@ -35,7 +44,8 @@ class SemanticKittiSequence {
   // one valid entry per scan (12 finite numbers with an orthonormal rotation;
   // one finite, non-decreasing time); when labels/ exists, every scan has a
   // label file. Each problem is a DataError naming the file.
-  static SemanticKittiSequence open(const std::string& root, const std::string& seq, const ClassMap& class_map);
+  static SemanticKittiSequence open(const std::string& root, const std::string& seq, const ClassMap& class_map,
+                                    const PoseSource& poses = {});
 
   size_t size() const { return scan_paths_.size(); }
   // Scan i: points, time, frame index (from its file name) and, when the
@@ -43,7 +53,8 @@ class SemanticKittiSequence {
   // raw semantic ids.
   // DataError when its label count differs from its point count.
   Scan scan(size_t i) const;
-  const Pose& pose(size_t i) const { return poses_.at(i); }
+  const Pose& pose(size_t i) const;
+  bool has_poses() const { return !poses_.empty() || scan_paths_.empty(); }
   double time(size_t i) const { return times_.at(i); }
   bool has_labels() const { return has_labels_; }
   const Pose& lidar_to_camera() const { return tr_; }  // Tr of calib.txt
@@ -60,6 +71,9 @@ class SemanticKittiSequence {
   bool has_labels_ = false;
   ClassMap class_map_;
 };
+
+// True when ROOT/sequences/SEQ/poses.txt exists.
+bool has_poses_file(const std::string& root, const std::string& seq);
 
 // Names of the folders under ROOT/sequences, sorted; DataError when ROOT has
 // no sequences folder.

@@ -13,7 +13,7 @@ struct GroundTruthOptions {
 };
 
 void run_groundtruth(const GroundTruthOptions& o) {
-  const pipeline::GroundTruthSource source{"", o.data, o.class_map, o.config};
+  const pipeline::GroundTruthSource source{"", o.data, o.class_map, o.config, {}};
   const mapping::GroundTruthMap map = pipeline::build_day_ground_truth(source, o.day, o.config.resolution, o.annotation).map;
   mapping::save_ground_truth(o.out, map);
   const auto n = map.cells_per_label();

@@ -14,5 +14,6 @@ void add_eval_detector(CLI::App& eval);   // cmd_eval_detector.cpp
 void add_infer(CLI::App& app);            // cmd_infer.cpp
 void add_export(CLI::App& app);           // cmd_export.cpp
 void add_experiment(CLI::App& app);       // cmd_experiment.cpp
+void add_odometry(CLI::App& app);         // cmd_odometry.cpp
 
 }  // namespace roctomap::cli

@@ -31,6 +31,7 @@ int main(int argc, char** argv) {
   roctomap::cli::add_eval(app);
   roctomap::cli::add_export(app);
   roctomap::cli::add_experiment(app);
+  roctomap::cli::add_odometry(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -35,7 +35,9 @@ int64_t map_days(const std::string& root, const std::vector<std::string>& days, 
   double previous = std::nan("");
   const size_t stride = std::max<size_t>(1, config.scan_stride);
   for (const std::string& name : days) {
-    const data::SemanticKittiSequence seq = data::SemanticKittiSequence::open(root, name, config.class_map);
+    const auto pose_file = config.pose_files.find(name);
+    const data::SemanticKittiSequence seq = data::SemanticKittiSequence::open(
+        root, name, config.class_map, {pose_file == config.pose_files.end() ? std::string() : pose_file->second});
     DayInfo day;
     day.name = name;
     day.offset = day_time_offset(root, name, previous);
@@ -52,7 +54,7 @@ int64_t map_days(const std::string& root, const std::vector<std::string>& days, 
       const double time = day.offset + seq.time(i);
       ScanTimings timings;
       const ScanObservations& obs = map.integrate(scan, seq.pose(i), detection, time, frame, &timings);
-      if (callbacks.scan) callbacks.scan(ScanRecord{day, i / stride, scan, detection, obs, timings, time, frame});
+      if (callbacks.scan) callbacks.scan(ScanRecord{day, i / stride, scan, seq.pose(i), detection, obs, timings, time, frame});
       ++frame;
     }
     if (callbacks.day_end) callbacks.day_end(day);

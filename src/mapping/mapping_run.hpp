@@ -10,6 +10,7 @@
 // previous day's offset plus one day. Frames are counted over the whole run.
 #include <cstdint>
 #include <functional>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -35,12 +36,16 @@ struct MapRunConfig {
   int64_t first_frame = 0;  // run frame number of the first scan (to continue a loaded map)
   size_t scan_stride = 1;   // map every k-th scan only
   data::ClassMap class_map = data::default_semantickitti_class_map();
+  // Days whose poses come from another file than their own poses.txt
+  // (estimated by odometry into the output folder): day -> poses file.
+  std::map<std::string, std::string> pose_files;
 };
 
 struct ScanRecord {
   const DayInfo& day;
   size_t index;  // scan within the day
   const data::Scan& scan;
+  const data::Pose& pose;  // sensor -> world
   const ScanDetection& detection;
   const ScanObservations& observations;
   const ScanTimings& timings;

@@ -4,5 +4,5 @@
 file(GLOB ROCTOMAP_PIPELINE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 add_library(roctomap_pipeline ${ROCTOMAP_PIPELINE_SOURCES})
 target_include_directories(roctomap_pipeline PUBLIC ${PROJECT_SOURCE_DIR}/src)
-target_link_libraries(roctomap_pipeline PUBLIC roctomap_train roctomap_sim roctomap_mapping roctomap_data roctomap_nn
+target_link_libraries(roctomap_pipeline PUBLIC roctomap_train roctomap_sim roctomap_odometry roctomap_mapping roctomap_data roctomap_nn
                       spdlog::spdlog nlohmann_json::nlohmann_json)

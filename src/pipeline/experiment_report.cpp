@@ -121,7 +121,7 @@ void write_experiment_figures(const ExperimentConfig& c, const std::vector<std::
   po.y_max = 1.0;
   save_line_plot((fs::path(c.out_dir) / "mntd.png").string(), series, po);
   const std::string day = test_days.front();
-  const mapping::GroundTruthMap gt = day_ground_truth(GroundTruthSource{gt_dir, "", "", {}}, day, resolution).map;
+  const mapping::GroundTruthMap gt = day_ground_truth(GroundTruthSource{gt_dir, "", "", {}, {}}, day, resolution).map;
   for (const ExperimentMethod& m : experiment_methods()) {
     double res = 0;
     const std::vector<mapping::CellView> pred =

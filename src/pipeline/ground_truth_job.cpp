@@ -23,7 +23,9 @@ DayGroundTruth build(const GroundTruthSource& s, const std::string& day, double 
   config.resolution = resolution;
   const data::ClassMap cm =
       s.class_map.empty() ? data::default_semantickitti_class_map() : data::load_class_map(s.class_map);
-  const auto seq = data::SemanticKittiSequence::open(s.data_root, day, cm);
+  const auto pose_file = s.pose_files.find(day);
+  const auto seq = data::SemanticKittiSequence::open(
+      s.data_root, day, cm, {pose_file == s.pose_files.end() ? std::string() : pose_file->second});
   const std::string annotation = !annotation_file.empty() ? annotation_file : mapping::find_annotation(seq.dir());
   DayGroundTruth gt;
   if (!annotation.empty()) {

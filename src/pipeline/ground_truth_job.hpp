@@ -5,6 +5,7 @@
 //   2. ROOT/groundtruth/SS.ply       the dataset's cache (what `roctomap groundtruth` writes)
 //   3. ROOT/sequences/SS/annotation.ply|pcd, the day's annotated map
 //   4. the day's labelled scans, read with the class map (default: SemanticKITTI's ids)
+#include <map>
 #include <string>
 
 #include "mapping/ground_truth.hpp"
@@ -16,6 +17,7 @@ struct GroundTruthSource {
   std::string data_root;  // SemanticKITTI-layout root; "" for none (then only `dir`)
   std::string class_map;  // YAML class map of the labelled scans; "" for SemanticKITTI's
   mapping::GroundTruthConfig build;  // majority and range when built (the resolution is the caller's)
+  std::map<std::string, std::string> pose_files;  // days without poses.txt: day -> estimated poses (day_poses.hpp)
 };
 
 struct DayGroundTruth {

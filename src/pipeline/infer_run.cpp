@@ -18,6 +18,8 @@
 #include "core/image.hpp"
 #include "train/progress.hpp"
 #include "core/timing.hpp"
+#include "pipeline/day_poses.hpp"
+#include "pipeline/registration_map_file.hpp"
 
 namespace roctomap::pipeline {
 namespace fs = std::filesystem;
@@ -61,6 +63,13 @@ nlohmann::json read_progress(const std::string& out_dir) {
   } catch (const std::exception& e) {
     throw data::DataError(path, std::string("not a progress file of roctomap infer: ") + e.what());
   }
+}
+
+// The registration map as it was after `day`.
+odometry::RegistrationMap registration_map_until(const odometry::RegistrationMap& map, const std::string& day) {
+  for (size_t k = map.days().size(); k-- > 0;)
+    if (map.days()[k].name == day) return map.first_days(k + 1);
+  return map;
 }
 
 }  // namespace
@@ -112,6 +121,14 @@ InferSummary run_infer(const InferConfig& config, const mapping::Detector& detec
 
   mapping::MapRunConfig run;
   run.scan_stride = config.scan_stride;
+  // Poses: the days' own, else estimated into OUT/poses; the registration map on the way.
+  std::optional<odometry::RegistrationMap> prior;
+  if (!config.load_map.empty()) prior = read_registration_map(config.load_map);
+  std::vector<std::string> all_days = days_done;
+  all_days.insert(all_days.end(), days.begin(), days.end());
+  DayPoses day_poses = prepare_day_poses(config.data_root, all_days, outputs[0].out_dir, run.class_map,
+                                         std::move(prior), run.scan_stride, config.odometry, config.progress);
+  run.pose_files = day_poses.pose_files;
   for (const mapping::CellView& c : first.cells()) run.first_frame = std::max(run.first_frame, c.last_frame + 1);
   if (resuming) run.first_frame = resume_frame;
 
@@ -200,6 +217,7 @@ InferSummary run_infer(const InferConfig& config, const mapping::Detector& detec
       const std::string previous = read_progress(dir.string()).value("map", std::string());
       const std::string name = "map_day" + day.name + ".h5";
       maps[m]->save((dir / name).string());
+      write_registration_map((dir / name).string(), registration_map_until(day_poses.map, day.name));
       const nlohmann::json progress = {{"days_done", days_done},
                                        {"next_frame", day.first_frame + static_cast<int64_t>(day.scans)},
                                        {"map", name}};

@@ -18,6 +18,10 @@
 //   OUT/map.ot              ColorOcTree of the occupied cells, coloured by class (octovis)
 //   OUT/map.ply             occupied cell centres with label and probabilities
 //   OUT/timing.csv          per-scan stage timings (first map's folder)
+//   OUT/poses/SS/poses.txt  the poses of a day without its own poses.txt,
+//                           estimated by lidar odometry (pipeline/day_poses.hpp)
+// Every saved map.h5 also holds the registration map of its days
+// (pipeline/registration_map_file.hpp), which aligns later days without poses.
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -25,6 +29,7 @@
 #include "mapping/detector.hpp"
 #include "mapping/semantic_map.hpp"
 #include "nn/models/fusion_lstm.hpp"
+#include "pipeline/day_odometry.hpp"
 
 namespace roctomap::pipeline {
 
@@ -48,6 +53,7 @@ struct InferConfig {
   // save its map.
   bool resume = false;
   bool progress = true;
+  DayOdometryConfig odometry;  // days without poses.txt
 };
 
 struct StageMedians {

@@ -8,6 +8,7 @@
 
 #include "core/classes.hpp"
 #include "core/hash.hpp"
+#include "pipeline/day_poses.hpp"
 #include "data/day_list.hpp"
 #include "data/semantickitti.hpp"
 #include "mapping/detector.hpp"
@@ -65,9 +66,15 @@ TrainFusionResult run_train_fusion(const TrainFusionJob& job) {
   rec.progress = cfg.progress;
   const double resolution = rec.map.occupancy.resolution;
 
+  // Days without poses.txt: estimated by odometry into OUT/poses.
+  rec.run.pose_files = prepare_day_poses(job.data_root, days, cfg.out_dir, rec.run.class_map, std::nullopt,
+                                         job.scan_stride, DayOdometryConfig{}, cfg.progress)
+                           .pose_files;
+
   // Ground truths first: they decide which cells are kept, and name the inputs.
   GroundTruthSource gs = job.ground_truth;
   if (gs.data_root.empty()) gs.data_root = job.data_root;
+  if (gs.data_root == job.data_root) gs.pose_files = rec.run.pose_files;
   std::vector<mapping::GroundTruthMap> gts;
   std::vector<std::string> sources;
   for (const std::string& day : days) {

@@ -106,6 +106,12 @@ rm -rf "$work/out"
 row "truncated map file" "map_trunc\.h5" -- infer --load-map "$work/map_trunc.h5"
 row "foreign map file (a weight file)" "detector\.h5.*(map|format)" -- infer --load-map "$det"
 
+# Odometry: a day that already has poses (not replaced unasked), and a map with nothing to align to.
+fresh
+row "odometry: the day already has poses.txt" "01/poses\.txt exists; --force" -- "$bin" --threads 1 odometry --data "$work/d" --day 01
+rm "$work/d/sequences/01/poses.txt"
+row "odometry: --map without a registration map" "detector\.h5: the map holds no registration map" -- "$bin" --threads 1 odometry --data "$work/d" --day 01 --map "$det"
+
 # Output folders: unwritable (under a regular file), and a full disk (a file
 # size limit: writes fail with EFBIG as on a full disk).
 fresh

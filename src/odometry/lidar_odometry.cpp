@@ -1,0 +1,113 @@
+#include "odometry/lidar_odometry.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+#include "odometry/preprocess.hpp"
+
+namespace roctomap::odometry {
+
+LidarOdometry::LidarOdometry(const OdometryConfig& config, const Pose& start, const VoxelHashMap* prior)
+    : config_(config),
+      map_(config.voxel_size, config.max_range, config.max_points_per_voxel),
+      prior_(prior),
+      threshold_(config.initial_threshold, config.min_motion, config.max_range),
+      start_(start) {
+  if (!(config.min_range >= 0 && config.min_range < config.max_range))
+    throw std::invalid_argument("odometry: need 0 <= min_range < max_range");
+}
+
+const FrameResult& LidarOdometry::register_frame(std::span<const Eigen::Vector3d> points,
+                                                 std::span<const double> times) {
+  // Deskew, with the last scan's motion as the velocity.
+  std::span<const Eigen::Vector3d> scan = points;
+  if (config_.deskew && !times.empty()) {
+    deskew(points, times, last_delta_, deskewed_);
+    scan = deskewed_;
+  }
+  // Voxelize: the map takes the fine frame, registration the coarse source.
+  crop_range(scan, config_.min_range, config_.max_range, cropped_);
+  voxel_downsample(cropped_, 0.5 * config_.voxel_size, frame_);
+  voxel_downsample(frame_, 1.5 * config_.voxel_size, source_);
+
+  // Constant-velocity prediction.
+  const Pose last_pose = poses_.empty() ? start_ : poses_.back();
+  const Pose prediction = poses_.empty() ? start_ : Pose(last_pose * last_delta_);
+
+  // Run ICP with the adaptive threshold: correspondences within 3 sigma, kernel sigma / 3.
+  last_ = FrameResult{};
+  last_.sigma = threshold_.sigma();
+  last_.source_points = source_.size();
+  const VoxelHashMap* maps[2] = {&map_, prior_};
+  const size_t num_maps = prior_ ? 2 : 1;
+  const bool have_map = !map_.empty() || (prior_ && !prior_->empty());
+  if (have_map) {
+    const IcpSettings icp{3.0 * last_.sigma, last_.sigma / 3.0, config_.max_iterations, config_.convergence};
+    last_.icp = align_points_to_map(source_, std::span(maps, num_maps), prediction, icp, icp_buffer_);
+    // Recovery: the prediction turned about z, when too few points paired.
+    const double wanted = config_.recovery_below * static_cast<double>(source_.size());
+    if (!poses_.empty() && (!last_.icp.converged || static_cast<double>(last_.icp.correspondences) < wanted)) {
+      // Wider pairing for the tries (up to the voxel size the search reaches), then the usual refinement.
+      IcpSettings wide = icp;
+      wide.max_correspondence = std::max(icp.max_correspondence, config_.voxel_size);
+      wide.kernel = wide.max_correspondence / 9.0;
+      for (const double yaw : config_.recovery_yaw_deg) {
+        Pose guess = prediction;
+        guess.linear() = prediction.linear() * Eigen::AngleAxisd(yaw * 3.14159265358979323846 / 180.0,
+                                                                 Eigen::Vector3d::UnitZ()).toRotationMatrix();
+        IcpResult r = align_points_to_map(source_, std::span(maps, num_maps), guess, wide, icp_buffer_);
+        if (!r.converged) continue;
+        r = align_points_to_map(source_, std::span(maps, num_maps), r.pose, icp, icp_buffer_);
+        if (r.converged && r.correspondences > last_.icp.correspondences) last_.icp = r;
+      }
+    }
+    last_.pose = last_.icp.pose;
+  } else {
+    last_.pose = prediction;
+    last_.icp.pose = prediction;
+    last_.icp.converged = true;
+  }
+
+  // Update step.
+  if (!poses_.empty()) threshold_.update(prediction.inverse() * last_.pose);
+  map_.update(frame_, last_.pose);
+  last_delta_ = poses_.empty() ? Pose::Identity() : Pose(last_pose.inverse() * last_.pose);
+  poses_.push_back(last_.pose);
+  return last_;
+}
+
+Fit scan_fit(std::span<const Eigen::Vector3d> points, const Pose& pose, const VoxelHashMap& map,
+             double inlier_distance) {
+  Fit fit;
+  if (points.empty()) return fit;
+  size_t inliers = 0;
+  double sq = 0;
+  const auto n = static_cast<int64_t>(points.size());
+#pragma omp parallel for reduction(+ : inliers, sq) schedule(static)
+  for (int64_t i = 0; i < n; ++i) {
+    const Neighbor q = map.closest_neighbor(pose * points[static_cast<size_t>(i)]);
+    if (q.distance <= inlier_distance) {
+      ++inliers;
+      sq += q.distance * q.distance;
+    }
+  }
+  fit.inlier_fraction = static_cast<double>(inliers) / static_cast<double>(points.size());
+  fit.inlier_rms = inliers ? std::sqrt(sq / static_cast<double>(inliers)) : 0.0;
+  return fit;
+}
+
+IcpResult align_coarse_to_fine(std::span<const Eigen::Vector3d> points, const VoxelHashMap& map,
+                               const Pose& guess, std::span<const double> distances, int max_iterations) {
+  IcpResult r;
+  r.pose = guess;
+  std::vector<Eigen::Vector3d> buffer;
+  const VoxelHashMap* maps[1] = {&map};
+  for (const double d : distances) {
+    const IcpSettings s{d, d / 3.0, max_iterations, 1e-4};
+    r = align_points_to_map(points, maps, r.pose, s, buffer);
+  }
+  return r;
+}
+
+}  // namespace roctomap::odometry

@@ -1,0 +1,88 @@
+#pragma once
+// The KISS-ICP pipeline (Vizzo et al., RA-L 2023) as one class: every scan is
+// deskewed, downsampled, registered to the local map from the
+// constant-velocity prediction with the adaptive threshold, and added to the
+// map. An optional prior map (the previous days', in the world frame) is
+// searched beside the local map and never changed, which keeps a new day in
+// the frame of the old ones.
+#include <Eigen/Core>
+#include <optional>
+#include <span>
+#include <vector>
+
+#include "odometry/adaptive_threshold.hpp"
+#include "odometry/registration.hpp"
+#include "odometry/voxel_hash_map.hpp"
+
+namespace roctomap::odometry {
+
+struct OdometryConfig {
+  // Map
+  double voxel_size = 1.0;   // m: the local map's voxels; the scan is downsampled at 0.5 and 1.5 times it
+  double max_range = 100.0;  // m: points beyond it are dropped, and so are map voxels farther from the sensor
+  double min_range = 5.0;    // m: returns off the vehicle itself (KISS-ICP's default)
+  int max_points_per_voxel = 20;
+  // Adaptive threshold
+  double initial_threshold = 2.0;  // m: sigma before any motion was seen
+  double min_motion = 0.1;         // m: smaller deviations do not update sigma
+  // Registration
+  int max_iterations = 500;
+  double convergence = 1e-4;
+  // Deskew when the scan carries per-point times
+  bool deskew = true;
+  // Recovery (ours, not KISS-ICP's): when fewer than this fraction of the
+  // scan found a map point, the registration is retried from the prediction
+  // turned about the sensor's z axis by each of recovery_yaw_deg, and the try
+  // that pairs the most points is kept (sharp turns between sparse scans).
+  double recovery_below = 0.5;
+  std::vector<double> recovery_yaw_deg{-10, 10, -20, 20, -30, 30, -45, 45};
+};
+
+struct FrameResult {
+  Pose pose = Pose::Identity();  // sensor -> world
+  IcpResult icp;                 // iterations 0 for a first scan without a map
+  size_t source_points = 0;      // after downsampling
+  double sigma = 0;              // the adaptive threshold used
+};
+
+class LidarOdometry {
+ public:
+  // The first scan's pose is `start` (or, with a prior map, registered to it from there).
+  explicit LidarOdometry(const OdometryConfig& config, const Pose& start = Pose::Identity(),
+                         const VoxelHashMap* prior = nullptr);
+
+  // points: the scan in the sensor frame; times: empty, or per point in [0, 1] over the sweep.
+  const FrameResult& register_frame(std::span<const Eigen::Vector3d> points, std::span<const double> times = {});
+
+  const std::vector<Pose>& poses() const { return poses_; }
+  const VoxelHashMap& local_map() const { return map_; }
+  const OdometryConfig& config() const { return config_; }
+
+ private:
+  OdometryConfig config_;
+  VoxelHashMap map_;
+  const VoxelHashMap* prior_;
+  AdaptiveThreshold threshold_;
+  Pose start_;
+  Pose last_delta_ = Pose::Identity();
+  std::vector<Pose> poses_;
+  FrameResult last_;
+  // Buffers reused over scans.
+  std::vector<Eigen::Vector3d> deskewed_, cropped_, frame_, source_, icp_buffer_;
+};
+
+// Fit of a scan against a map at a pose: the fraction of its points whose
+// nearest map point is within `inlier_distance`, and their RMS distance.
+struct Fit {
+  double inlier_fraction = 0;
+  double inlier_rms = 0;
+};
+Fit scan_fit(std::span<const Eigen::Vector3d> points, const Pose& pose, const VoxelHashMap& map,
+             double inlier_distance);
+
+// A scan registered to a map from a rough guess (metres off): ICP with the
+// correspondence distance shrinking step by step, each from the last result.
+IcpResult align_coarse_to_fine(std::span<const Eigen::Vector3d> points, const VoxelHashMap& map,
+                               const Pose& guess, std::span<const double> distances, int max_iterations);
+
+}  // namespace roctomap::odometry

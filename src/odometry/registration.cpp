@@ -1,0 +1,98 @@
+#include "odometry/registration.hpp"
+
+#include <omp.h>
+
+#include <cmath>
+#include <limits>
+
+namespace roctomap::odometry {
+namespace {
+
+struct NormalEquations {
+  Eigen::Matrix<double, 6, 6> JTJ = Eigen::Matrix<double, 6, 6>::Zero();
+  Vector6d JTr = Vector6d::Zero();
+  double sq = 0;
+  size_t n = 0;
+  void add(const NormalEquations& o) {
+    JTJ += o.JTJ;
+    JTr += o.JTr;
+    sq += o.sq;
+    n += o.n;
+  }
+};
+
+// One linearisation at the current source: the weighted normal equations.
+NormalEquations build_system(std::span<const Eigen::Vector3d> source, std::span<const VoxelHashMap* const> maps,
+                             const IcpSettings& s) {
+  NormalEquations total;
+  const auto n = static_cast<int64_t>(source.size());
+  // Parallel: correspondences and per-thread sums, added in thread order.
+#pragma omp parallel
+  {
+    NormalEquations local;
+#pragma omp for schedule(static) nowait
+    for (int64_t i = 0; i < n; ++i) {
+      const Eigen::Vector3d& p = source[static_cast<size_t>(i)];
+      const Neighbor q = closest_in(maps, p);
+      if (!(q.distance < s.max_correspondence)) continue;
+      const Eigen::Vector3d r = p - q.point;
+      Eigen::Matrix<double, 3, 6> J;
+      J.leftCols<3>().setIdentity();
+      J.rightCols<3>() = -skew(p);
+      const double r2 = r.squaredNorm();
+      const double w = s.kernel * s.kernel / ((s.kernel + r2) * (s.kernel + r2));  // Geman-McClure
+      local.JTJ.noalias() += w * J.transpose() * J;
+      local.JTr.noalias() += w * J.transpose() * r;
+      local.sq += r2;
+      ++local.n;
+    }
+#pragma omp for ordered schedule(static, 1)
+    for (int t = 0; t < omp_get_num_threads(); ++t) {
+#pragma omp ordered
+      total.add(local);
+    }
+  }
+  return total;
+}
+
+}  // namespace
+
+Neighbor closest_in(std::span<const VoxelHashMap* const> maps, const Eigen::Vector3d& query) {
+  Neighbor best{Eigen::Vector3d::Zero(), std::numeric_limits<double>::infinity()};
+  for (const VoxelHashMap* m : maps) {
+    if (m->empty()) continue;
+    const Neighbor n = m->closest_neighbor(query);
+    if (n.distance < best.distance) best = n;
+  }
+  return best;
+}
+
+IcpResult align_points_to_map(std::span<const Eigen::Vector3d> source, std::span<const VoxelHashMap* const> maps,
+                              const Pose& initial_guess, const IcpSettings& settings,
+                              std::vector<Eigen::Vector3d>& buffer) {
+  IcpResult result;
+  result.pose = initial_guess;
+  buffer.resize(source.size());
+  for (size_t i = 0; i < source.size(); ++i) buffer[i] = initial_guess * source[i];
+  for (int it = 0; it < settings.max_iterations; ++it) {
+    const NormalEquations eq = build_system(buffer, maps, settings);
+    result.iterations = it + 1;
+    result.correspondences = eq.n;
+    result.rms = eq.n ? std::sqrt(eq.sq / static_cast<double>(eq.n)) : 0.0;
+    if (eq.n < 6) break;  // nothing to align to: not converged
+    const Vector6d dx = eq.JTJ.ldlt().solve(-eq.JTr);
+    // A step no scan can take between two iterations: a degenerate system, not a motion.
+    if (!dx.allFinite() || dx.head<3>().norm() > 2.0 * settings.max_correspondence + 1.0 || dx.tail<3>().norm() > 1.0)
+      break;
+    const Pose step = se3_exp(dx);
+    for (Eigen::Vector3d& p : buffer) p = step * p;
+    result.pose = step * result.pose;
+    if (dx.norm() < settings.convergence) {
+      result.converged = true;
+      break;
+    }
+  }
+  return result;
+}
+
+}  // namespace roctomap::odometry

@@ -1,0 +1,124 @@
+#include "pipeline/day_odometry.hpp"
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+
+#include "core/timing.hpp"
+#include "odometry/preprocess.hpp"
+
+namespace roctomap::pipeline {
+namespace {
+
+std::string pct(double f) {
+  char b[32];
+  std::snprintf(b, sizeof b, "%.0f%%", 100.0 * f);
+  return b;
+}
+
+std::string num(double v, const char* fmt = "%.2f") {
+  char b[32];
+  std::snprintf(b, sizeof b, fmt, v);
+  return b;
+}
+
+// "days 01, 02 and 03" of a map.
+std::string day_names(const odometry::RegistrationMap& map) {
+  std::string s = map.days().size() == 1 ? "day " : "days ";
+  for (size_t i = 0; i < map.days().size(); ++i)
+    s += (i == 0 ? "" : (i + 1 == map.days().size() ? " and " : ", ")) + map.days()[i].name;
+  return s;
+}
+
+}  // namespace
+
+std::vector<Eigen::Vector3d> scan_points(const data::Scan& scan) {
+  std::vector<Eigen::Vector3d> out;
+  out.reserve(scan.size());
+  for (size_t i = 0; i < scan.size(); ++i) {
+    const Eigen::Vector3d p = scan.point(i).cast<double>();
+    if (p.allFinite()) out.push_back(p);
+  }
+  return out;
+}
+
+DayOdometry estimate_day_poses(const data::SemanticKittiSequence& seq, const std::string& day,
+                               odometry::RegistrationMap* map, const DayOdometryConfig& config,
+                               const std::function<void(size_t, size_t)>& progress, const data::Pose& start) {
+  DayOdometry out;
+  const size_t n = seq.size();
+  if (n == 0) return out;
+  const odometry::OdometryConfig& oc = config.odometry;
+  const bool align = map && !map->empty();
+  const std::string where = seq.dir();
+
+  // Align: the first scan against the previous days' map, from the previous day's start.
+  data::Pose first = start;
+  std::vector<Eigen::Vector3d> points = scan_points(seq.scan(0)), cropped, frame, source;
+  if (align) {
+    odometry::crop_range(points, oc.min_range, oc.max_range, cropped);
+    odometry::voxel_downsample(cropped, 0.5 * oc.voxel_size, frame);
+    odometry::voxel_downsample(frame, 1.5 * oc.voxel_size, source);
+    std::vector<double> distances;
+    for (const double k : config.align_steps) distances.push_back(k * oc.voxel_size);
+    const odometry::IcpResult r = odometry::align_coarse_to_fine(source, map->voxels(), map->days().back().start,
+                                                                 distances, config.align_max_iterations);
+    const odometry::Fit fit = odometry::scan_fit(frame, r.pose, map->voxels(), config.inlier_distance);
+    out.first_scan_inliers = fit.inlier_fraction;
+    out.first_scan_rms = fit.inlier_rms;
+    if (!r.converged)
+      throw DayAlignmentError(where + ": day " + day + " does not align with the map of " + day_names(*map) +
+                              ": the registration of its first scan did not converge in " +
+                              std::to_string(config.align_max_iterations) + " iterations (from the start of day " +
+                              map->days().back().name + ")");
+    if (fit.inlier_fraction < config.min_inlier_fraction)
+      throw DayAlignmentError(where + ": day " + day + " does not align with the map of " + day_names(*map) +
+                              ": after registration only " + pct(fit.inlier_fraction) + " of its first scan lies within " +
+                              num(config.inlier_distance) + " m of the map (at least " +
+                              pct(config.min_inlier_fraction) + " needed); does the day start where day " +
+                              map->days().back().name + " started?");
+    first = r.pose;
+    out.aligned = true;
+  }
+
+  // Track the day, the previous days' map beside the local one.
+  odometry::LidarOdometry odom(oc, first, align ? &map->voxels() : nullptr);
+  std::vector<std::vector<Eigen::Vector3d>> frames;  // for the map, afterwards
+  double ms = 0;
+  for (size_t i = 0; i < n; ++i) {
+    if (i > 0) points = scan_points(seq.scan(i));
+    const auto t0 = std::chrono::steady_clock::now();
+    const odometry::FrameResult& r = odom.register_frame(points);
+    ms += core::ms_since(t0);
+    const double matched = r.source_points ? double(r.icp.correspondences) / double(r.source_points) : 0.0;
+    if (i > 0 && (!r.icp.converged || matched < config.min_correspondence_fraction))
+      throw DayAlignmentError(where + ": odometry lost track of day " + day + " at scan " + std::to_string(i) + ": " +
+                              (r.icp.converged ? "only " + pct(matched) + " of the scan found a map point (at least " +
+                                                     pct(config.min_correspondence_fraction) + " needed)"
+                                               : std::string("the registration did not converge in ") +
+                                                     std::to_string(oc.max_iterations) + " iterations"));
+    out.poses.push_back(r.pose);
+    if (map) {
+      frames.emplace_back();
+      odometry::voxel_downsample(points, 0.5 * oc.voxel_size, frames.back());
+    }
+    if (progress) progress(i + 1, n);
+  }
+  out.mean_ms = ms / static_cast<double>(n);
+  if (map) {
+    map->begin_day(day, out.poses.front());
+    for (size_t i = 0; i < n; ++i) map->add_scan(frames[i], out.poses[i]);
+    map->end_day();
+  }
+  return out;
+}
+
+void add_day_to_map(const data::SemanticKittiSequence& seq, const std::string& day, odometry::RegistrationMap& map,
+                    size_t stride) {
+  if (seq.size() == 0) return;
+  map.begin_day(day, seq.pose(0));
+  for (size_t i = 0; i < seq.size(); i += std::max<size_t>(1, stride)) map.add_scan(scan_points(seq.scan(i)), seq.pose(i));
+  map.end_day();
+}
+
+}  // namespace roctomap::pipeline

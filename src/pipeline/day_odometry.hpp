@@ -1,0 +1,61 @@
+#pragma once
+// Poses of a day from its own scans (lidar odometry), in the world frame of
+// the days before it: the day's first scan is registered to their map
+// (odometry::RegistrationMap) from the previous day's start, and the day is
+// then tracked with that map beside its own local map. A day that does not
+// align, or where tracking fails, is refused with a DayAlignmentError: a
+// misaligned day is never mapped.
+#include <functional>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "data/semantickitti.hpp"
+#include "odometry/lidar_odometry.hpp"
+#include "odometry/registration_map.hpp"
+
+namespace roctomap::pipeline {
+
+class DayAlignmentError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+struct DayOdometryConfig {
+  odometry::OdometryConfig odometry;
+  // Registration of the day's first scan to the previous days' map: the
+  // correspondence distance shrinks through these multiples of the voxel size.
+  std::vector<double> align_steps{2.0, 1.0, 0.5};
+  int align_max_iterations = 100;
+  // The fit that counts as aligned: at least this fraction of the first scan
+  // (downsampled) within inlier_distance of the map.
+  double min_inlier_fraction = 0.5;
+  double inlier_distance = 0.5;  // m
+  // Tracking: at least this fraction of each scan's points find a map point.
+  double min_correspondence_fraction = 0.3;
+};
+
+struct DayOdometry {
+  std::vector<data::Pose> poses;  // sensor -> world, one per scan
+  bool aligned = false;           // registered to previous days (else the day's first scan is the world frame)
+  double first_scan_inliers = 0;  // fraction, when aligned
+  double first_scan_rms = 0;      // m, when aligned
+  double mean_ms = 0;             // odometry per scan
+};
+
+// One scan's points as doubles (finite ones).
+std::vector<Eigen::Vector3d> scan_points(const data::Scan& scan);
+
+// The day's poses. `map`: the previous days (may be empty: the day's first
+// scan is then the world frame, at `start`); when given, the day is added to
+// it afterwards. `progress(i, n)` after each scan.
+DayOdometry estimate_day_poses(const data::SemanticKittiSequence& seq, const std::string& day,
+                               odometry::RegistrationMap* map, const DayOdometryConfig& config,
+                               const std::function<void(size_t, size_t)>& progress = {},
+                               const data::Pose& start = data::Pose::Identity());
+
+// A day with known poses, added to the map (every `stride`-th scan).
+void add_day_to_map(const data::SemanticKittiSequence& seq, const std::string& day, odometry::RegistrationMap& map,
+                    size_t stride = 1);
+
+}  // namespace roctomap::pipeline
