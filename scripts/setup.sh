@@ -15,12 +15,23 @@ PACKAGES=(
   libhdf5-dev
   # command line, configuration, logging
   libcli11-dev libyaml-cpp-dev nlohmann-json3-dev libspdlog-dev libfmt-dev
-  # images (maps, curves)
-  libpng-dev
+  # images (maps, curves): cairo draws and writes the PNGs; its toy text API
+  # finds fonts through fontconfig, so a font is installed explicitly
+  libcairo2-dev fonts-dejavu-core
+  # ROS 1 bags (roctomap import bag): rosbag and the message types it reads,
+  # tf2 for lookups; rosbag's headers also need Debian's (ROS 2) pluginlib and
+  # its utility headers (src/data/rosbag/CMakeLists.txt)
+  librosbag-dev libsensor-msgs-dev libnav-msgs-dev libtf2-msgs-dev libgeometry-msgs-dev libtf2-dev
+  pluginlib-dev librcpputils-dev libament-index-cpp-dev
   # tests
   googletest libgtest-dev libgmock-dev
   # fuzzing (libFuzzer) and ThreadSanitizer with OpenMP (Archer)
   clang libclang-rt-14-dev libomp-14-dev lld
+  # the 3D map page's browser test (tests/browser) and benchmark (bench/view_page.py):
+  # headless Chromium with software WebGL (SwiftShader); fonts for its text
+  chromium fonts-dejavu-core
+  # the Python module (pybind11, for /usr/bin/python3), its tests and its example's plots
+  pybind11-dev python3-pybind11 python3-dev python3-pytest python3-matplotlib
   # reference implementation and benchmarks
   python3 python3-numpy python3-torch python3-h5py
   libopenblas0-openmp libjemalloc2
