@@ -14,7 +14,10 @@
 //       alignment) and the day-to-day alignment error (the rigid transform
 //       that best maps the day onto its truth, relative to day one's).
 #include <chrono>
+#include <cmath>
+#include <Eigen/Geometry>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <string>
 #include <vector>
@@ -22,11 +25,21 @@
 #include "data/kitti_raw.hpp"
 #include "data/semantickitti.hpp"
 #include "odometry/metrics.hpp"
+#include "odometry/preprocess.hpp"
 #include "pipeline/day_odometry.hpp"
 
 using namespace roctomap;
 
 namespace {
+
+// The scan's points, with the KITTI vertical-angle correction when
+// ROCTOMAP_KITTI_ANGLE (degrees) is set (debugging only).
+std::vector<Eigen::Vector3d> kitti_points(const data::KittiRawDrive& drive, size_t i) {
+  std::vector<Eigen::Vector3d> p = pipeline::scan_points(drive.scan(i));
+  if (const char* a = std::getenv("ROCTOMAP_KITTI_ANGLE")) odometry::correct_vertical_angle(p, std::atof(a) * M_PI / 180);
+  if (const char* z = std::getenv("ROCTOMAP_MIN_Z")) std::erase_if(p, [&](const Eigen::Vector3d& q) { return q.z() < std::atof(z); });
+  return p;
+}
 
 int kitti_drift(const std::string& day_dir, const std::string& drive_name) {
   const data::KittiRawDrive drive = data::KittiRawDrive::open(day_dir, drive_name);
@@ -35,7 +48,7 @@ int kitti_drift(const std::string& day_dir, const std::string& drive_name) {
   std::vector<odometry::Pose> truth, est;
   double ms = 0;
   for (size_t i = 0; i < drive.size(); ++i) {
-    const std::vector<Eigen::Vector3d> pts = pipeline::scan_points(drive.scan(i));
+    const std::vector<Eigen::Vector3d> pts = kitti_points(drive, i);
     const auto t0 = std::chrono::steady_clock::now();
     est.push_back(odom.register_frame(pts).pose);
     ms += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
@@ -54,6 +67,86 @@ int kitti_drift(const std::string& day_dir, const std::string& drive_name) {
               "\"end_point_error_m\": %.3f, \"ate_rms_m\": %.3f, \"ms_per_scan\": %.1f}\n",
               drive.size(), odometry::path_length(truth), m.subsequences, m.translation_pct, m.rotation_deg_per_m,
               odometry::end_point_error(truth, est), ate.rms, ms / static_cast<double>(drive.size()));
+  return 0;
+}
+
+// Per scan: the estimated motion since the last scan against the oxts one
+// (translation in m, yaw in deg), the ICP's iterations and pairs, sigma.
+int kitti_trace(const std::string& day_dir, const std::string& drive_name) {
+  const data::KittiRawDrive drive = data::KittiRawDrive::open(day_dir, drive_name);
+  odometry::OdometryConfig cfg;
+  if (const char* w = std::getenv("ROCTOMAP_WARMUP")) cfg.plane_warmup_scans = std::atoi(w);
+  odometry::LidarOdometry odom{cfg};
+  odometry::Pose last_true = odometry::Pose::Identity(), last_est = odometry::Pose::Identity();
+  odometry::Pose last_delta = odometry::Pose::Identity();
+  for (size_t i = 0; i < drive.size(); ++i) {
+    const odometry::FrameResult& r = odom.register_frame(kitti_points(drive, i));
+    const odometry::Pose truth = drive.pose(0).inverse() * drive.pose(i);
+    const odometry::Pose dt = last_true.inverse() * truth, de = last_est.inverse() * r.pose;
+    const auto yaw = [](const odometry::Pose& p) { return std::atan2(p(1, 0), p(0, 0)) * 57.29577951308232; };
+    std::printf("scan %2zu  true %6.3f %6.3f %6.3f yaw %6.3f | est %6.3f %6.3f %6.3f yaw %6.3f | it %3d pairs %5zu/%5zu "
+                "sigma %.3f conv %d | pos err %.3f\n",
+                i, dt.translation().x(), dt.translation().y(), dt.translation().z(), yaw(dt), de.translation().x(),
+                de.translation().y(), de.translation().z(), yaw(de), r.icp.iterations, r.icp.correspondences,
+                r.source_points, r.sigma, int(r.icp.converged), (truth.translation() - r.pose.translation()).norm());
+    const odometry::Pose dev = (last_est * last_delta).inverse() * r.pose;
+    const Eigen::Vector3d rpy = de.linear().eulerAngles(2, 1, 0) * 57.29577951308232;
+    if (std::getenv("ROCTOMAP_TRACE_DEV"))
+      std::printf("        deviation t %.3f angle %.4f deg  est rpy %.3f %.3f %.3f  orth %.2e\n", dev.translation().norm(),
+                  odometry::rotation_angle(dev) * 57.29577951308232, rpy.x(), rpy.y(), rpy.z(),
+                  (r.pose.linear().transpose() * r.pose.linear() - Eigen::Matrix3d::Identity()).norm());
+    if (i > 0) last_delta = last_est.inverse() * r.pose;
+    last_true = truth;
+    last_est = r.pose;
+  }
+  return 0;
+}
+
+// Scan i registered to scan 0's map (at its true pose) from the identity and
+// from the truth, with sigma = 2 m as for a second scan.
+int kitti_pair(const std::string& day_dir, const std::string& drive_name, size_t i) {
+  const data::KittiRawDrive drive = data::KittiRawDrive::open(day_dir, drive_name);
+  const odometry::OdometryConfig c;
+  odometry::VoxelHashMap map(c.voxel_size, c.max_range, c.max_points_per_voxel);
+  std::vector<Eigen::Vector3d> cropped, frame, source, buffer;
+  odometry::crop_range(kitti_points(drive, 0), c.min_range, c.max_range, cropped);
+  odometry::voxel_downsample(cropped, 0.5 * c.voxel_size, frame);
+  map.update(frame, odometry::Pose::Identity());
+  odometry::crop_range(kitti_points(drive, i), c.min_range, c.max_range, cropped);
+  odometry::voxel_downsample(cropped, 0.5 * c.voxel_size, frame);
+  odometry::voxel_downsample(frame, 1.5 * c.voxel_size, source);
+  const odometry::Pose truth = drive.pose(0).inverse() * drive.pose(i);
+  const odometry::VoxelHashMap* maps[1] = {&map};
+  for (const double sigma : {2.0, 1.0, 0.5}) {
+    const odometry::IcpSettings s{3 * sigma, sigma / 3, 500, 1e-4};
+    for (const auto& [name, guess] : {std::pair{"identity", odometry::Pose::Identity()}, std::pair{"truth", truth}}) {
+      const odometry::IcpResult r = odometry::align_points_to_map(source, maps, guess, s, buffer);
+      std::printf("sigma %.1f from %-8s: t %.3f %.3f %.3f (true %.3f %.3f %.3f) it %d conv %d pairs %zu rms %.3f\n",
+                  sigma, name, r.pose.translation().x(), r.pose.translation().y(), r.pose.translation().z(),
+                  truth.translation().x(), truth.translation().y(), truth.translation().z(), r.iterations,
+                  int(r.converged), r.correspondences, r.rms);
+    }
+  }
+  return 0;
+}
+
+// The same per-scan trace for a day of a simulated (SemanticKITTI) dataset.
+int seq_trace(const std::string& root, const std::string& day) {
+  const data::SemanticKittiSequence seq = data::SemanticKittiSequence::open(root, day, data::default_semantickitti_class_map());
+  odometry::LidarOdometry odom{odometry::OdometryConfig{}, seq.pose(0)};
+  odometry::Pose last_true = seq.pose(0), last_est = seq.pose(0);
+  for (size_t i = 0; i < seq.size(); ++i) {
+    const odometry::FrameResult& r = odom.register_frame(pipeline::scan_points(seq.scan(i)));
+    const odometry::Pose dt = last_true.inverse() * seq.pose(i), de = last_est.inverse() * r.pose;
+    const auto yaw = [](const odometry::Pose& p) { return std::atan2(p(1, 0), p(0, 0)) * 57.29577951308232; };
+    std::printf("scan %2zu  true %6.3f %6.3f yaw %7.3f | est %6.3f %6.3f yaw %7.3f | it %3d conv %d pairs %5zu/%5zu "
+                "sigma %.3f | pos err %.3f\n",
+                i, dt.translation().x(), dt.translation().y(), yaw(dt), de.translation().x(), de.translation().y(),
+                yaw(de), r.icp.iterations, int(r.icp.converged), r.icp.correspondences, r.source_points, r.sigma,
+                (seq.pose(i).translation() - r.pose.translation()).norm());
+    last_true = seq.pose(i);
+    last_est = r.pose;
+  }
   return 0;
 }
 
@@ -91,6 +184,10 @@ int sim_days(const std::string& root, const std::vector<std::string>& days) {
 int main(int argc, char** argv) {
   try {
     if (argc == 4 && std::strcmp(argv[1], "kitti_drift") == 0) return kitti_drift(argv[2], argv[3]);
+    if (argc == 5 && std::strcmp(argv[1], "kitti_pair") == 0)
+      return kitti_pair(argv[2], argv[3], std::stoul(argv[4]));
+    if (argc == 4 && std::strcmp(argv[1], "seq_trace") == 0) return seq_trace(argv[2], argv[3]);
+    if (argc == 4 && std::strcmp(argv[1], "kitti_trace") == 0) return kitti_trace(argv[2], argv[3]);
     if (argc >= 4 && std::strcmp(argv[1], "sim_days") == 0)
       return sim_days(argv[2], std::vector<std::string>(argv + 3, argv + argc));
   } catch (const std::exception& e) {

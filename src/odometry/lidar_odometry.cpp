@@ -4,6 +4,7 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "odometry/normals.hpp"
 #include "odometry/preprocess.hpp"
 
 namespace roctomap::odometry {
@@ -33,7 +34,7 @@ const FrameResult& LidarOdometry::register_frame(std::span<const Eigen::Vector3d
 
   // Constant-velocity prediction.
   const Pose last_pose = poses_.empty() ? start_ : poses_.back();
-  const Pose prediction = poses_.empty() ? start_ : Pose(last_pose * last_delta_);
+  const Pose prediction = poses_.empty() ? start_ : orthonormalized(last_pose * last_delta_);
 
   // Run ICP with the adaptive threshold: correspondences within 3 sigma, kernel sigma / 3.
   last_ = FrameResult{};
@@ -44,24 +45,10 @@ const FrameResult& LidarOdometry::register_frame(std::span<const Eigen::Vector3d
   const bool have_map = !map_.empty() || (prior_ && !prior_->empty());
   if (have_map) {
     const IcpSettings icp{3.0 * last_.sigma, last_.sigma / 3.0, config_.max_iterations, config_.convergence};
-    last_.icp = align_points_to_map(source_, std::span(maps, num_maps), prediction, icp, icp_buffer_);
-    // Recovery: the prediction turned about z, when too few points paired.
-    const double wanted = config_.recovery_below * static_cast<double>(source_.size());
-    if (!poses_.empty() && (!last_.icp.converged || static_cast<double>(last_.icp.correspondences) < wanted)) {
-      // Wider pairing for the tries (up to the voxel size the search reaches), then the usual refinement.
-      IcpSettings wide = icp;
-      wide.max_correspondence = std::max(icp.max_correspondence, config_.voxel_size);
-      wide.kernel = wide.max_correspondence / 9.0;
-      for (const double yaw : config_.recovery_yaw_deg) {
-        Pose guess = prediction;
-        guess.linear() = prediction.linear() * Eigen::AngleAxisd(yaw * 3.14159265358979323846 / 180.0,
-                                                                 Eigen::Vector3d::UnitZ()).toRotationMatrix();
-        IcpResult r = align_points_to_map(source_, std::span(maps, num_maps), guess, wide, icp_buffer_);
-        if (!r.converged) continue;
-        r = align_points_to_map(source_, std::span(maps, num_maps), r.pose, icp, icp_buffer_);
-        if (r.converged && r.correspondences > last_.icp.correspondences) last_.icp = r;
-      }
-    }
+    normals_.clear();
+    if (!poses_.empty() && poses_.size() <= static_cast<size_t>(config_.plane_warmup_scans))
+      estimate_normals(frame_, source_, 1.5 * config_.voxel_size, normals_);
+    last_.icp = align_points_to_map(source_, std::span(maps, num_maps), prediction, icp, icp_buffer_, normals_);
     last_.pose = last_.icp.pose;
   } else {
     last_.pose = prediction;
@@ -72,7 +59,7 @@ const FrameResult& LidarOdometry::register_frame(std::span<const Eigen::Vector3d
   // Update step.
   if (!poses_.empty()) threshold_.update(prediction.inverse() * last_.pose);
   map_.update(frame_, last_.pose);
-  last_delta_ = poses_.empty() ? Pose::Identity() : Pose(last_pose.inverse() * last_.pose);
+  last_delta_ = poses_.empty() ? Pose::Identity() : orthonormalized(last_pose.inverse() * last_.pose);
   poses_.push_back(last_.pose);
   return last_;
 }

@@ -30,12 +30,13 @@ struct OdometryConfig {
   double convergence = 1e-4;
   // Deskew when the scan carries per-point times
   bool deskew = true;
-  // Recovery (ours, not KISS-ICP's): when fewer than this fraction of the
-  // scan found a map point, the registration is retried from the prediction
-  // turned about the sensor's z axis by each of recovery_yaw_deg, and the try
-  // that pairs the most points is kept (sharp turns between sparse scans).
-  double recovery_below = 0.5;
-  std::vector<double> recovery_yaw_deg{-10, 10, -20, 20, -30, 30, -45, 45};
+  // Warm-up (ours, not KISS-ICP's): the first scans after the first are
+  // registered point to plane (normals from the scan within 1.5 voxels).
+  // While the local map is one or two scans, point-to-point ICP from the
+  // zero-velocity start locks onto the scan lines of the ground, which move
+  // with the sensor (KISS-ICP issue 151), and a vehicle already moving comes
+  // out standing still; point to plane, the ground only holds z, roll and pitch.
+  int plane_warmup_scans = 2;
 };
 
 struct FrameResult {
@@ -68,7 +69,7 @@ class LidarOdometry {
   std::vector<Pose> poses_;
   FrameResult last_;
   // Buffers reused over scans.
-  std::vector<Eigen::Vector3d> deskewed_, cropped_, frame_, source_, icp_buffer_;
+  std::vector<Eigen::Vector3d> deskewed_, cropped_, frame_, source_, icp_buffer_, normals_;
 };
 
 // Fit of a scan against a map at a pose: the fraction of its points whose

@@ -1,5 +1,6 @@
 #include "odometry/preprocess.hpp"
 
+#include <Eigen/Geometry>
 #include <stdexcept>
 #include <unordered_set>
 
@@ -31,6 +32,15 @@ void deskew(std::span<const Eigen::Vector3d> points, std::span<const double> tim
   const Vector6d omega = se3_log(delta);
   out.resize(points.size());
   for (size_t i = 0; i < points.size(); ++i) out[i] = se3_exp((times[i] - 0.5) * omega) * points[i];
+}
+
+void correct_vertical_angle(std::vector<Eigen::Vector3d>& points, double angle_rad) {
+  if (angle_rad == 0) return;
+  for (Eigen::Vector3d& p : points) {
+    const Eigen::Vector3d axis = p.cross(Eigen::Vector3d::UnitZ());
+    const double n = axis.norm();
+    if (n > 1e-9) p = Eigen::AngleAxisd(angle_rad, axis / n) * p;
+  }
 }
 
 }  // namespace roctomap::odometry

@@ -23,4 +23,11 @@ void voxel_downsample(std::span<const Eigen::Vector3d> points, double voxel_size
 void deskew(std::span<const Eigen::Vector3d> points, std::span<const double> times, const Pose& delta,
             std::vector<Eigen::Vector3d>& out);
 
+// The vertical-angle correction of the KITTI Velodyne scans (their intrinsic
+// calibration puts every beam about 0.205 degrees too low, so the ground comes
+// out as a shallow bowl around the sensor; IMLS-SLAM, CT-ICP and KISS-ICP
+// correct it the same way): every point is turned up by `angle_rad` about the
+// horizontal axis p x z. In place.
+void correct_vertical_angle(std::vector<Eigen::Vector3d>& points, double angle_rad);
+
 }  // namespace roctomap::odometry

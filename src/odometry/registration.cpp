@@ -22,8 +22,8 @@ struct NormalEquations {
 };
 
 // One linearisation at the current source: the weighted normal equations.
-NormalEquations build_system(std::span<const Eigen::Vector3d> source, std::span<const VoxelHashMap* const> maps,
-                             const IcpSettings& s) {
+NormalEquations build_system(std::span<const Eigen::Vector3d> source, std::span<const Eigen::Vector3d> normals,
+                             std::span<const VoxelHashMap* const> maps, const IcpSettings& s) {
   NormalEquations total;
   const auto n = static_cast<int64_t>(source.size());
   // Parallel: correspondences and per-thread sums, added in thread order.
@@ -33,17 +33,29 @@ NormalEquations build_system(std::span<const Eigen::Vector3d> source, std::span<
 #pragma omp for schedule(static) nowait
     for (int64_t i = 0; i < n; ++i) {
       const Eigen::Vector3d& p = source[static_cast<size_t>(i)];
+      if (!normals.empty() && normals[static_cast<size_t>(i)].isZero()) continue;  // no plane at this point
       const Neighbor q = closest_in(maps, p);
       if (!(q.distance < s.max_correspondence)) continue;
-      const Eigen::Vector3d r = p - q.point;
       Eigen::Matrix<double, 3, 6> J;
       J.leftCols<3>().setIdentity();
       J.rightCols<3>() = -skew(p);
-      const double r2 = r.squaredNorm();
-      const double w = s.kernel * s.kernel / ((s.kernel + r2) * (s.kernel + r2));  // Geman-McClure
-      local.JTJ.noalias() += w * J.transpose() * J;
-      local.JTr.noalias() += w * J.transpose() * r;
-      local.sq += r2;
+      if (normals.empty()) {
+        const Eigen::Vector3d r = p - q.point;
+        const double r2 = r.squaredNorm();
+        const double w = s.kernel * s.kernel / ((s.kernel + r2) * (s.kernel + r2));  // Geman-McClure
+        local.JTJ.noalias() += w * J.transpose() * J;
+        local.JTr.noalias() += w * J.transpose() * r;
+        local.sq += r2;
+      } else {
+        // Point to plane: e = n^T (p - q), de/dx = n^T J.
+        const Eigen::Vector3d& nrm = normals[static_cast<size_t>(i)];
+        const double e = nrm.dot(p - q.point);
+        const Eigen::Matrix<double, 1, 6> Jn = nrm.transpose() * J;
+        const double w = s.kernel * s.kernel / ((s.kernel + e * e) * (s.kernel + e * e));
+        local.JTJ.noalias() += w * Jn.transpose() * Jn;
+        local.JTr.noalias() += (w * e) * Jn.transpose();
+        local.sq += e * e;
+      }
       ++local.n;
     }
 #pragma omp for ordered schedule(static, 1)
@@ -69,13 +81,15 @@ Neighbor closest_in(std::span<const VoxelHashMap* const> maps, const Eigen::Vect
 
 IcpResult align_points_to_map(std::span<const Eigen::Vector3d> source, std::span<const VoxelHashMap* const> maps,
                               const Pose& initial_guess, const IcpSettings& settings,
-                              std::vector<Eigen::Vector3d>& buffer) {
+                              std::vector<Eigen::Vector3d>& buffer, std::span<const Eigen::Vector3d> normals) {
   IcpResult result;
   result.pose = initial_guess;
   buffer.resize(source.size());
   for (size_t i = 0; i < source.size(); ++i) buffer[i] = initial_guess * source[i];
+  std::vector<Eigen::Vector3d> world_normals(normals.begin(), normals.end());  // the warm-up only
+  for (Eigen::Vector3d& nrm : world_normals) nrm = initial_guess.linear() * nrm;
   for (int it = 0; it < settings.max_iterations; ++it) {
-    const NormalEquations eq = build_system(buffer, maps, settings);
+    const NormalEquations eq = build_system(buffer, world_normals, maps, settings);
     result.iterations = it + 1;
     result.correspondences = eq.n;
     result.rms = eq.n ? std::sqrt(eq.sq / static_cast<double>(eq.n)) : 0.0;
@@ -86,7 +100,8 @@ IcpResult align_points_to_map(std::span<const Eigen::Vector3d> source, std::span
       break;
     const Pose step = se3_exp(dx);
     for (Eigen::Vector3d& p : buffer) p = step * p;
-    result.pose = step * result.pose;
+    for (Eigen::Vector3d& nrm : world_normals) nrm = step.linear() * nrm;
+    result.pose = orthonormalized(step * result.pose);
     if (dx.norm() < settings.convergence) {
       result.converged = true;
       break;

@@ -31,10 +31,12 @@ struct IcpResult {
 
 // Source points in the sensor frame; the maps' points in the world frame.
 // Neighbours are searched in every map and the nearest one taken. `buffer`
-// holds the transformed source between calls (reused).
+// holds the transformed source between calls (reused). With `normals` (one
+// per source point, sensor frame, zero where none) the residual is point to
+// plane, e = n^T (p - q), and points without a normal take no part.
 IcpResult align_points_to_map(std::span<const Eigen::Vector3d> source, std::span<const VoxelHashMap* const> maps,
                               const Pose& initial_guess, const IcpSettings& settings,
-                              std::vector<Eigen::Vector3d>& buffer);
+                              std::vector<Eigen::Vector3d>& buffer, std::span<const Eigen::Vector3d> normals = {});
 
 // The nearest of several maps' neighbours.
 Neighbor closest_in(std::span<const VoxelHashMap* const> maps, const Eigen::Vector3d& query);

@@ -46,6 +46,12 @@ Vector6d se3_log(const Pose& T) {
   return xi;
 }
 
+Pose orthonormalized(const Pose& T) {
+  Pose out = T;
+  out.linear() = Eigen::Quaterniond(T.linear()).normalized().toRotationMatrix();
+  return out;
+}
+
 double rotation_angle(const Pose& T) {
   const double c = std::clamp((T.linear().trace() - 1.0) / 2.0, -1.0, 1.0);
   return std::acos(c);

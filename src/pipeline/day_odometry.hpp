@@ -28,8 +28,10 @@ struct DayOdometryConfig {
   std::vector<double> align_steps{2.0, 1.0, 0.5};
   int align_max_iterations = 100;
   // The fit that counts as aligned: at least this fraction of the first scan
-  // (downsampled) within inlier_distance of the map.
-  double min_inlier_fraction = 0.5;
+  // (downsampled) within inlier_distance of the map. A day that starts where
+  // the map's last day started fits with about 90 %; a wrong fit that lays
+  // one plane on another (a wall on the ground) reaches about 57 %.
+  double min_inlier_fraction = 0.7;
   double inlier_distance = 0.5;  // m
   // Tracking: at least this fraction of each scan's points find a map point.
   double min_correspondence_fraction = 0.3;

@@ -2,9 +2,11 @@
 
 #include <spdlog/spdlog.h>
 
+#include <chrono>
 #include <filesystem>
 #include <memory>
 
+#include "core/timing.hpp"
 #include "train/progress.hpp"
 
 namespace roctomap::pipeline {
@@ -17,7 +19,10 @@ DayPoses prepare_day_poses(const std::string& root, const std::vector<std::strin
                                                                          config.odometry.max_points_per_voxel)};
   for (const std::string& day : days) {
     if (data::has_poses_file(root, day)) {
+      // The registration map only: every stride-th scan read once more, downsampled.
+      const auto t0 = std::chrono::steady_clock::now();
       add_day_to_map(data::SemanticKittiSequence::open(root, day, class_map), day, out.map, stride);
+      spdlog::info("day {}: added to the registration map in {:.2f} s", day, core::ms_since(t0) / 1000.0);
       continue;
     }
     const fs::path file = fs::path(out_dir) / "poses" / day / "poses.txt";
