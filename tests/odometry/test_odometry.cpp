@@ -176,16 +176,15 @@ TEST(LidarOdometry, FollowsARayCastDrive) {
     }
     est.push_back(r.pose);
   }
-  // The first scans lose motion to the ray-cast ground's rings, which look
-  // the same from every pose while the map is one scan (a known weakness of
-  // point-to-point ICP on flat synthetic ground, see docs/DESIGN.md); once
-  // the map holds several scans the motion is tracked: the relative motion
-  // from scan 5 to the last within 3 % of its length and 1 degree.
-  const Pose rel_true = truth[5].inverse() * truth.back(), rel_est = est[5].inverse() * est.back();
+  // From the first scan on (the point-to-plane warm-up keeps the ray-cast
+  // ground's rings, which look the same from every pose, from holding the
+  // start still): the motion from scan 0 to the last within 2 % of its
+  // length and 1 degree, and every pose within a few centimetres.
+  const Pose rel_true = truth[0].inverse() * truth.back(), rel_est = est[0].inverse() * est.back();
   const Pose err = rel_true.inverse() * rel_est;
-  EXPECT_LT(err.translation().norm(), 0.03 * rel_true.translation().norm());
+  EXPECT_LT(err.translation().norm(), 0.02 * rel_true.translation().norm());
   EXPECT_LT(rotation_angle(err), 1.0 * kDeg);
-  EXPECT_LT(absolute_trajectory_error(truth, est, false).rms, 0.5);
+  EXPECT_LT(absolute_trajectory_error(truth, est, false).rms, 0.1);
 }
 
 TEST(LidarOdometry, APriorMapPullsAWrongStartIntoItsFrame) {
