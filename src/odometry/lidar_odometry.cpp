@@ -6,6 +6,7 @@
 
 #include "odometry/normals.hpp"
 #include "odometry/preprocess.hpp"
+#include "odometry/yaw_search.hpp"
 
 namespace roctomap::odometry {
 
@@ -43,12 +44,30 @@ const FrameResult& LidarOdometry::register_frame(std::span<const Eigen::Vector3d
   const VoxelHashMap* maps[2] = {&map_, prior_};
   const size_t num_maps = prior_ ? 2 : 1;
   const bool have_map = !map_.empty() || (prior_ && !prior_->empty());
+  Pose guess = prediction;  // where ICP started from
   if (have_map) {
     const IcpSettings icp{3.0 * last_.sigma, last_.sigma / 3.0, config_.max_iterations, config_.convergence};
     normals_.clear();
     if (!poses_.empty() && poses_.size() <= static_cast<size_t>(config_.plane_warmup_scans))
       estimate_normals(frame_, source_, 1.5 * config_.voxel_size, normals_);
     last_.icp = align_points_to_map(source_, std::span(maps, num_maps), prediction, icp, icp_buffer_, normals_);
+    // A warm-up that wanders along a direction its planes leave free: point to point from where it got.
+    if (!normals_.empty() && !last_.icp.converged)
+      last_.icp = align_points_to_map(source_, std::span(maps, num_maps), last_.icp.pose, icp, icp_buffer_);
+    // Yaw search where the prediction was far off (not in the warm-up: only planar points pair there).
+    const double paired = source_.empty() ? 1.0 : double(last_.icp.correspondences) / double(source_.size());
+    if (normals_.empty() && !poses_.empty() && paired < config_.yaw_search_below) {
+      constexpr double kDeg = 3.14159265358979323846 / 180.0;
+      const YawGuess g = search_yaw(source_, std::span(maps, num_maps), prediction, config_.yaw_search_deg * kDeg,
+                                    config_.yaw_step_deg * kDeg, config_.voxel_size);
+      if (g.yaw != 0) {
+        const IcpResult r = align_points_to_map(source_, std::span(maps, num_maps), g.pose, icp, icp_buffer_);
+        if (r.converged && r.correspondences > last_.icp.correspondences) {
+          last_.icp = r;
+          guess = g.pose;
+        }
+      }
+    }
     last_.pose = last_.icp.pose;
   } else {
     last_.pose = prediction;
@@ -57,7 +76,7 @@ const FrameResult& LidarOdometry::register_frame(std::span<const Eigen::Vector3d
   }
 
   // Update step.
-  if (!poses_.empty()) threshold_.update(prediction.inverse() * last_.pose);
+  if (!poses_.empty()) threshold_.update(guess.inverse() * last_.pose);
   map_.update(frame_, last_.pose);
   last_delta_ = poses_.empty() ? Pose::Identity() : orthonormalized(last_pose.inverse() * last_.pose);
   poses_.push_back(last_.pose);

@@ -37,6 +37,15 @@ struct OdometryConfig {
   // with the sensor (KISS-ICP issue 151), and a vehicle already moving comes
   // out standing still; point to plane, the ground only holds z, roll and pitch.
   int plane_warmup_scans = 2;
+  // Yaw search (ours): when a registration pairs fewer than this fraction of
+  // the scan, the prediction is turned about z over +-yaw_search_deg in
+  // yaw_step_deg steps (odometry/yaw_search.hpp), ICP is rerun from the best
+  // turn, and the result pairing more points kept. The adaptive threshold then
+  // takes the deviation from the guess ICP started from: a corner the search
+  // found is not a 40 m model error. 0 turns it off.
+  double yaw_search_below = 0.8;
+  double yaw_search_deg = 90;
+  double yaw_step_deg = 5;
 };
 
 struct FrameResult {

@@ -56,10 +56,9 @@ Cell cell_of(const Eigen::Vector3d& p, double res) {
           static_cast<int>(std::floor(p.z() / res))};
 }
 
-// DISABLED: the acceptance test of issue 16 item 7, failing today: with 1 s
-// between scans the robot turns ~32 degrees per scan at a corner and the
-// constant-velocity prediction is 24 degrees off (day 1 ATE 6.3 m; see
-// docs/DESIGN.md "Lidar odometry", known gaps). Run it with
+// DISABLED: the acceptance test of issue 16 item 7, failing today: ATE
+// 0.17 and 0.20 m (0.10 asked), 48 % of car points in the same cell (85 %
+// asked); see docs/DESIGN.md "Lidar odometry", known gaps. Run it with
 // --gtest_also_run_disabled_tests while fixing that.
 TEST_F(DayAlignment, DISABLED_ParkedCarsLandInTheSameCellsOnEveryDay) {
   simulate(2);

@@ -15,6 +15,7 @@
 #include "odometry/registration.hpp"
 #include "odometry/se3.hpp"
 #include "odometry/voxel_hash_map.hpp"
+#include "odometry/yaw_search.hpp"
 #include "odometry/synthetic_scene.hpp"
 
 namespace roctomap::odometry {
@@ -204,6 +205,30 @@ TEST(LidarOdometry, APriorMapPullsAWrongStartIntoItsFrame) {
   const Fit bad = scan_fit(source, p0 * make_pose(4, 3, 0, 30), prior, 0.3);
   EXPECT_GT(good.inlier_fraction, 0.9);
   EXPECT_LT(bad.inlier_fraction, 0.5);
+}
+
+TEST(YawSearch, FindsATurnThePredictionMissed) {
+  // The map: the yard seen from pose 0. The scan: from the same place, the
+  // sensor turned 40 degrees; the prediction knows nothing of the turn.
+  VoxelHashMap map(0.5, 1e9, 20);
+  const Pose p0 = testing::yard_pose(0);
+  std::vector<Eigen::Vector3d> frame;
+  voxel_downsample(testing::yard_scan(p0), 0.25, frame);
+  map.update(frame, p0);
+  const Pose turned = p0 * make_pose(0, 0, 0, 40);
+  std::vector<Eigen::Vector3d> source;
+  voxel_downsample(testing::yard_scan(turned), 0.75, source);
+  const VoxelHashMap* maps[1] = {&map};
+  const YawGuess g = search_yaw(source, maps, p0, 90 * kDeg, 5 * kDeg, 0.5);
+  EXPECT_NEAR(g.yaw, 40 * kDeg, 5.1 * kDeg);
+  EXPECT_GT(g.inlier_fraction, 0.8);
+  // ICP from there lands on the turn; from the prediction it does not.
+  std::vector<Eigen::Vector3d> buffer;
+  const IcpSettings s{1.5, 0.5, 100, 1e-4};
+  const IcpResult from_search = align_points_to_map(source, maps, g.pose, s, buffer);
+  EXPECT_LT(rotation_angle(turned.inverse() * from_search.pose), 0.5 * kDeg);
+  const IcpResult from_prediction = align_points_to_map(source, maps, p0, s, buffer);
+  EXPECT_GT(rotation_angle(turned.inverse() * from_prediction.pose), 5 * kDeg);
 }
 
 // ---------------------------------------------------------------- metrics
