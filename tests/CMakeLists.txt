@@ -9,7 +9,7 @@ if(ROCTOMAP_TSAN)
 else()
   file(GLOB ROCTOMAP_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*/test_*.cpp)
   list(FILTER ROCTOMAP_TEST_SOURCES EXCLUDE REGEX "/rosbag/")  # below, with the ROS libraries
-  set(ROCTOMAP_TEST_LIBS roctomap_pipeline roctomap_mapping roctomap_nn roctomap_train roctomap_data roctomap_sim roctomap_core)
+  set(ROCTOMAP_TEST_LIBS roctomap_pipeline roctomap_odometry roctomap_mapping roctomap_nn roctomap_train roctomap_data roctomap_sim roctomap_core)
 endif()
 foreach(src ${ROCTOMAP_TEST_SOURCES})
   get_filename_component(name ${src} NAME_WE)

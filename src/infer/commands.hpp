@@ -14,6 +14,7 @@ void add_eval_detector(CLI::App& eval);   // cmd_eval_detector.cpp
 void add_infer(CLI::App& app);            // cmd_infer.cpp
 void add_export(CLI::App& app);           // cmd_export.cpp
 void add_experiment(CLI::App& app);       // cmd_experiment.cpp
+void add_odometry(CLI::App& app);         // cmd_odometry.cpp
 void add_view(CLI::App& app);             // cmd_view.cpp
 void add_import(CLI::App& app);           // cmd_import.cpp: import kitti-raw, bag, folder
 

@@ -37,6 +37,7 @@ int main(int argc, char** argv) {
   roctomap::cli::add_eval(app);
   roctomap::cli::add_export(app);
   roctomap::cli::add_experiment(app);
+  roctomap::cli::add_odometry(app);
   roctomap::cli::add_view(app);
   roctomap::cli::add_import(app);
   try {

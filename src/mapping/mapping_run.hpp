@@ -10,6 +10,7 @@
 // previous day's offset plus one day. Frames are counted over the whole run.
 #include <cstdint>
 #include <functional>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -41,12 +42,16 @@ struct MapRunConfig {
   // runs on OpenMP's current count. By default on unless the user fixed the
   // count (--threads N).
   bool adaptive_threads = core::adaptive_threads();
+  // Days whose poses come from another file than their own poses.txt
+  // (estimated by odometry into the output folder): day -> poses file.
+  std::map<std::string, std::string> pose_files;
 };
 
 struct ScanRecord {
   const DayInfo& day;
   size_t index;  // scan within the day
   const data::Scan& scan;
+  const data::Pose& pose;  // sensor -> world
   const ScanDetection& detection;
   const ScanObservations& observations;
   const ScanTimings& timings;

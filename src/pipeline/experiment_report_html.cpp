@@ -126,7 +126,7 @@ void write_experiment_html(const ExperimentConfig& c, const std::string& root, c
         page_cells(mapping::read_cells_ply((fs::path(maps_dir) / m.key / "days" / day / "cells.ply").string(), &res));
     page.panels.push_back({m.title, view::PanelKind::kPrediction, {{day, cells, path}}});
   }
-  const mapping::GroundTruthMap gt = day_ground_truth(GroundTruthSource{gt_dir, "", "", {}}, day, resolution).map;
+  const mapping::GroundTruthMap gt = day_ground_truth(GroundTruthSource{gt_dir, "", "", {}, {}}, day, resolution).map;
   page.panels.push_back({"ground truth", view::PanelKind::kGroundTruth, {{day, page_cells(gt), path}}});
   view::write_map_page((out / "report.html").string(), page);
 }
