@@ -14,7 +14,7 @@ out="$(mktemp -d)"
 trap 'rm -rf "$out"' EXIT
 case "$model" in
   detector)
-    args=(--threads 1 train detector --epochs 6 --per-class 12 --max-points 64 --quiet --seed 3) ;;
+    args=(--threads 1 train detector --epochs 6 --steps 8 --per-class 12 --max-points 64 --quiet --seed 3) ;;
   fusion)
     "$bin" --threads 1 simulate --out "$out/data" --days 2 --scans-per-day 4 --azimuth-steps 256 --bev-days none >/dev/null
     "$bin" --threads 1 train detector --out "$out/det" --epochs 1 --per-class 4 --max-points 32 --quiet >/dev/null
