@@ -45,6 +45,7 @@
 #include <cstdio>
 #include <cstring>
 #include <stdexcept>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -199,17 +200,17 @@ void map_scan_end_to_end(int threads, int count, mapping::StatePrecision precisi
   mapping::SemanticMap map32(cfg32, &lstm);  // the same observations fused with fp32 states
   std::vector<double> ground, cluster, network, transform, insert, pooling, fusion, fusion32, total, pcl;
   double clusters = 0, pcl_clusters = 0;
-  core::ThreadGovernor governor({.max_threads = threads});
+  core::GovernedThreads governed(adaptive);  // as mapping::map_days does per scan
   std::vector<int> used;
   for (const auto& s : scans) {
-    if (adaptive) omp_set_num_threads(governor.threads());
+    std::optional<core::GovernedThreads::Unit> unit(std::in_place, governed);
     used.push_back(omp_get_max_threads());
     const auto t0 = std::chrono::steady_clock::now();
     const mapping::ScanDetection det = detector.detect(s.sensor);
     mapping::ScanTimings tm;
     const mapping::ScanObservations& obs = map.integrate(s.sensor, s.pose, det, s.sensor.time, s.sensor.index, &tm);
     total.push_back(ms_since(t0));
-    if (adaptive) governor.record(total.back() * 1e-3);
+    unit.reset();  // the fp32 copy's fusion and PCL's clustering below are not the scan's time
     fusion32.push_back(map32.fuse(obs));
     ground.push_back(det.timings.ground_ms);
     cluster.push_back(det.timings.cluster_ms);
