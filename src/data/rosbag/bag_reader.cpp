@@ -9,6 +9,7 @@
 #include <tf2_msgs/TFMessage.h>
 
 #include <algorithm>
+#include <numeric>
 #include <cmath>
 #include <limits>
 
@@ -146,7 +147,17 @@ BagReadReport read_bag_clouds(const std::string& path, const BagReadOptions& o,
       odom.push_back({msg->header.stamp.toSec(), pose_of(msg->pose.pose.position, msg->pose.pose.orientation, path, where)});
       if (base_frame.empty()) base_frame = msg->child_frame_id;
     }
-    std::stable_sort(odom.begin(), odom.end(), [](const StampedPose& a, const StampedPose& b) { return a.time < b.time; });
+    // By time, ties in bag order. Not std::stable_sort on the poses
+    // themselves: g++ 12's temporary buffer comes from plain operator new,
+    // not aligned for Eigen's fixed-size types with AVX-512 (64 bytes), and
+    // the aligned moves into it crashed.
+    std::vector<size_t> order(odom.size());
+    std::iota(order.begin(), order.end(), size_t{0});
+    std::stable_sort(order.begin(), order.end(), [&](size_t a, size_t b) { return odom[a].time < odom[b].time; });
+    std::vector<StampedPose> sorted;
+    sorted.reserve(odom.size());
+    for (const size_t k : order) sorted.push_back(odom[k]);
+    odom = std::move(sorted);
     report.pose_source = "odometry " + o.odom_topic + (base_frame.empty() ? "" : " (" + base_frame + ")");
   } else if (!o.fixed_frame.empty()) {
     report.pose_source = "tf " + o.fixed_frame;
