@@ -53,7 +53,7 @@ void group_rows(const ScanDetection& detection, const ScanObservations& obs, Cel
 }  // namespace
 
 void pool_cells(const ScanInsertion& insertion, const ScanDetection& detection, CellPooling& pooling,
-                ScanObservations& obs) {
+                ScanObservations& obs, bool mixtures) {
   number_cells(insertion, pooling, obs);
   group_rows(detection, obs, pooling);
   const auto M = static_cast<int64_t>(obs.keys.size());
@@ -62,6 +62,17 @@ void pool_cells(const ScanInsertion& insertion, const ScanDetection& detection, 
   obs.probs = front_rows(pooling.probs_buf, M, kClasses);
   const float* det_f = detection.features.data();
   const float* det_p = detection.probs.data();
+  if (mixtures) {
+    obs.mix_begin.assign(pooling.offset.begin(), pooling.offset.end() - 1);
+    obs.mix_count.resize(M);
+    obs.mix_row.resize(pooling.offset[M]);
+    obs.mix_weight.resize(pooling.offset[M]);
+  } else {
+    obs.mix_begin.clear();
+    obs.mix_count.clear();
+    obs.mix_row.clear();
+    obs.mix_weight.clear();
+  }
   // The mean per cell: each distinct row weighted by its number of points.
 #pragma omp parallel for schedule(dynamic, 256) if (M >= 1024)
   for (int64_t c = 0; c < M; ++c) {
@@ -72,6 +83,7 @@ void pool_cells(const ScanInsertion& insertion, const ScanDetection& detection, 
     float* p = obs.probs.data() + c * kClasses;
     std::fill(f, f + F, 0.0f);
     std::fill(p, p + kClasses, 0.0f);
+    int32_t distinct = 0;
     for (int32_t a = 0; a < count;) {
       int32_t b = a + 1;
       while (b < count && r[b] == r[a]) ++b;
@@ -80,11 +92,17 @@ void pool_cells(const ScanInsertion& insertion, const ScanDetection& detection, 
       const float* src_p = det_p + static_cast<int64_t>(r[a]) * kClasses;
       for (int64_t j = 0; j < F; ++j) f[j] += w * src_f[j];
       for (int64_t j = 0; j < kClasses; ++j) p[j] += w * src_p[j];
+      if (mixtures) {  // r[distinct] is no longer read: r[a..b) are past it
+        obs.mix_row[pooling.offset[c] + distinct] = r[a];
+        obs.mix_weight[pooling.offset[c] + distinct] = w / static_cast<float>(count);
+      }
+      ++distinct;
       a = b;
     }
     const float inv = 1.0f / static_cast<float>(count);
     for (int64_t j = 0; j < F; ++j) f[j] *= inv;
     for (int64_t j = 0; j < kClasses; ++j) p[j] *= inv;
+    if (mixtures) obs.mix_count[c] = distinct;
   }
 }
 

@@ -33,8 +33,10 @@ struct CellPooling {
 // buffers (valid until its next call). obs.time and obs.frame are left as
 // they are. A cell's points are summed grouped by detector row, in row
 // order, so a cell inside one cluster costs one row of the feature table,
-// not one per point.
+// not one per point. mixtures: also each cell's distinct detector rows and
+// their weights (points / the cell's points) in obs.mix_* (else cleared);
+// obs.row_gates and obs.input_gates_of are the caller's.
 void pool_cells(const ScanInsertion& insertion, const ScanDetection& detection, CellPooling& pooling,
-                ScanObservations& obs);
+                ScanObservations& obs, bool mixtures = false);
 
 }  // namespace roctomap::mapping

@@ -141,7 +141,15 @@ void Fusion::fuse_lstm(const ScanObservations& obs, std::span<const uint32_t> sl
   }
 
   // One LSTM step for every observed cell of the scan (parallel inside).
-  lstm_->step(obs.features, h, c, probs);
+  // The first layer's input product as mixtures of its detector rows' when
+  // integrate gave them for this LSTM, else the product of the features.
+  if (obs.input_gates_of == lstm_ && obs.mix_count.size() == static_cast<size_t>(N)) {
+    const nn::InputMixture mix{&obs.row_gates, obs.mix_begin.data(), obs.mix_count.data(), obs.mix_row.data(),
+                               obs.mix_weight.data()};
+    lstm_->step_from_mixture(N, mix, h, c, probs);
+  } else {
+    lstm_->step(obs.features, h, c, probs);
+  }
 
   // Scatter the new states (rounded to the store's precision) and
   // probabilities back into the cells' slots.

@@ -2,9 +2,10 @@
 // with ray casting. With retention 0 the tree is bit for bit the one
 // OcTree::insertPointCloud(cloud, origin, max_range, false, false) gives; the
 // work is organised differently (docs/DESIGN.md, "Occupancy"):
-//   1. Rays: OctoMap's own DDA (computeRayKeys, one KeyRay per thread) runs
-//      in parallel and marks cells in a dense bit grid of 16^3-cell blocks
-//      instead of two unordered_sets; the grid removes the duplicates.
+//   1. Rays: OctoMap's own DDA (computeRayKeys' arithmetic, occupancy_ray.hpp)
+//      runs in parallel and marks cells in a dense bit grid of 16^3-cell
+//      blocks as it steps, instead of two unordered_sets; the grid removes
+//      the duplicates.
 //   2. Occupied wins over free within a scan (insertPointCloud's rule);
 //      retention clears the free bit of cells occupied less than retention_s
 //      ago.
@@ -31,6 +32,7 @@
 #include "core/timing.hpp"
 #include "mapping/occupancy.hpp"
 #include "mapping/occupancy_detail.hpp"
+#include "mapping/occupancy_ray.hpp"
 #include "mapping/occupancy_workspace.hpp"
 
 namespace roctomap::mapping {
@@ -85,7 +87,12 @@ size_t classify_points(const octomap::OcTree& tree, double max_range, const poin
 // fresh grid of `blocks` blocks. False when a cell falls outside the grid.
 bool mark_rays(const octomap::OcTree& tree, const point3d& origin, size_t n, size_t blocks, int threads,
                Workspace& w, const ScanInsertion& ins) {
-  w.grid.assign(blocks * kBlockWords, 0);
+  // A grid left all zero by the last scan (it clears the blocks it touched)
+  // is not cleared again: only grown.
+  if (!w.grid_zero) w.grid.assign(w.grid.size(), 0);
+  if (w.grid.size() < blocks * kBlockWords) w.grid.resize(blocks * kBlockWords, 0);
+  w.grid_zero = false;
+  w.blocks = blocks;
   std::atomic<bool> outside{false};
   uint64_t* grid = w.grid.data();
   const auto b0 = w.b0, nb = w.nb;
@@ -107,19 +114,13 @@ bool mark_rays(const octomap::OcTree& tree, const point3d& origin, size_t n, siz
     else
       a.store(a.load(std::memory_order_relaxed) | bit, std::memory_order_relaxed);
   };
-  while (w.rays.size() < size_t(threads)) w.rays.emplace_back();
-#pragma omp parallel num_threads(threads)
-  {
-    octomap::KeyRay& ray = w.rays[omp_get_thread_num()];
-#pragma omp for schedule(dynamic, 512)
-    for (size_t i = 0; i < n; ++i) {
-      if (!w.kind[i]) continue;
-      // OctoMap's own DDA: its rounding (and g++'s FMA contractions in it)
-      // decide which cell a ray through a corner visits.
-      if (tree.computeRayKeys(origin, w.ends[i], ray))
-        for (const OcTreeKey& k : ray) mark(k, 0);
-      if (w.kind[i] == 2) mark(ins.point_key[i], 1);
-    }
+#pragma omp parallel for num_threads(threads) schedule(dynamic, 512)
+  for (size_t i = 0; i < n; ++i) {
+    if (!w.kind[i]) continue;
+    // OctoMap's own DDA arithmetic: its rounding decides which cell a ray
+    // through a corner visits.
+    detail::trace_ray(tree, origin, w.ends[i], [&](const OcTreeKey& k) { mark(k, 0); });
+    if (w.kind[i] == 2) mark(ins.point_key[i], 1);
   }
   return !outside.load();
 }
@@ -129,7 +130,7 @@ bool mark_rays(const octomap::OcTree& tree, const point3d& origin, size_t n, siz
 // w.touched, by id, and counts the updates into ins.
 void select_updates(const Retention& retention_times, double retention, double time, int threads, Workspace& w,
                     ScanInsertion& ins) {
-  const size_t blocks = w.grid.size() / kBlockWords;
+  const size_t blocks = w.blocks;
   uint64_t* grid = w.grid.data();
   const auto b0 = w.b0, nb = w.nb;
   w.touched_by.resize(threads);
@@ -203,6 +204,17 @@ void record_occupied_times(Retention& retention, double time, int threads, Works
   retention.cells += added;
 }
 
+// 5. The grid back to zero for the next scan: only the blocks with any bit
+// (the touched blocks) were written.
+void clear_touched(int threads, Workspace& w) {
+  uint64_t* grid = w.grid.data();
+  const auto& touched = w.touched;
+#pragma omp parallel for num_threads(threads) schedule(static)
+  for (size_t i = 0; i < touched.size(); ++i)
+    std::fill_n(grid + size_t(touched[i].index) * kBlockWords, kBlockWords, uint64_t{0});
+  w.grid_zero = true;
+}
+
 }  // namespace
 
 void OccupancyMap::insert(const float* points_world, size_t n, const Eigen::Vector3d& origin_d, double time,
@@ -235,6 +247,7 @@ void OccupancyMap::insert(const float* points_world, size_t n, const Eigen::Vect
   prune_ancestors(*tree_, w);
   // 4. Retention.
   record_occupied_times(*retention_, time, threads, w);
+  clear_touched(threads, w);
   ins.update_ms = ms_since(t_update);
 }
 

@@ -1,7 +1,7 @@
 #pragma once
 // Private to OccupancyMap: what the fast insertion (occupancy_insert.cpp)
-// reuses between scans: the scan's bit grid and block list, one KeyRay and
-// one Updater per thread; and the steps that update the tree from them.
+// reuses between scans: the scan's bit grid and block list, one Updater per
+// thread; and the steps that update the tree from them.
 #include <octomap/OcTree.h>
 
 #include <array>
@@ -94,8 +94,9 @@ class Updater : public octomap::OcTree {
 struct Workspace {
   std::vector<octomap::point3d> ends;  // [n] where each ray ends
   std::vector<uint8_t> kind;           // [n] classify()
-  std::vector<octomap::KeyRay> rays;   // one per thread
-  std::vector<uint64_t> grid;          // [blocks, 128] free words, then occupied words
+  std::vector<uint64_t> grid;          // [blocks, 128] free words, then occupied words (may be longer)
+  size_t blocks = 0;                   // the current scan's blocks at the grid's front
+  bool grid_zero = true;               // every word is 0: the last scan cleared the blocks it marked
   std::array<int, 3> b0{}, nb{};       // first block and blocks per axis
   std::vector<std::unique_ptr<Updater>> updaters;  // one per thread
   struct Touched {

@@ -29,6 +29,8 @@ struct SemanticMap::Impl {
   std::vector<float> world;                        // [n, 3]
   ScanInsertion insertion;
   CellPooling pooling;                             // Eq. 7
+  nn::Tensor row_gates_buf;                        // flat [S + 1, 4H]: the LSTM's input product per detector row
+  const nn::FusionLstm* gates_lstm = nullptr;      // pool_input_gates_for
   std::vector<uint32_t> slots;                     // [M]
 };
 
@@ -134,7 +136,22 @@ const ScanObservations& SemanticMap::integrate(const data::Scan& scan, const dat
   t0 = Clock::now();
   m.obs.time = time;
   m.obs.frame = frame;
-  pool_cells(m.insertion, detection, m.pooling, m.obs);
+  const nn::FusionLstm* gates_lstm = config_.fusion != FusionType::kBayes ? lstm_ : m.gates_lstm;
+  if (gates_lstm && detection.features.cols() == gates_lstm->config().input) {
+    // The first LSTM layer's input product once per detector row (cluster),
+    // pooled per cell with the features (docs/DESIGN.md, "Speed per scan").
+    const int64_t R = detection.features.rows(), G = 4 * gates_lstm->config().hidden;
+    const int64_t have = m.row_gates_buf.data() ? m.row_gates_buf.numel() : 0;
+    if (have < R * G) m.row_gates_buf = nn::Tensor::empty(nn::Shape{std::max(R * G, have + have / 2)});
+    m.obs.row_gates = m.row_gates_buf.rows_view(0, R * G).reshape(nn::Shape{R, G});
+    gates_lstm->input_gates(detection.features, m.obs.row_gates);
+    pool_cells(m.insertion, detection, m.pooling, m.obs, true);
+    m.obs.input_gates_of = gates_lstm;
+  } else {
+    pool_cells(m.insertion, detection, m.pooling, m.obs);
+    m.obs.row_gates = nn::Tensor();
+    m.obs.input_gates_of = nullptr;
+  }
   t.pooling_ms = ms_since(t0);
   // Fuse: one batched LSTM step (nap, lstm) or Eq. 1 (bayes) per observed cell.
   t0 = Clock::now();
@@ -156,6 +173,8 @@ double SemanticMap::fuse(const ScanObservations& obs) {
   fuse_cells(obs, m.fusion, m.store, m.slots);
   return ms_since(t0);
 }
+
+void SemanticMap::pool_input_gates_for(const nn::FusionLstm* lstm) { impl_->gates_lstm = lstm; }
 
 size_t SemanticMap::num_cells() const { return impl_->store.size(); }
 
@@ -198,7 +217,7 @@ bool SemanticMap::cell_state(const octomap::OcTreeKey& key, std::vector<float>* 
 size_t SemanticMap::memory_bytes() const {
   const Impl& m = *impl_;
   return occupancy_.memory_bytes() + m.store.memory_bytes() + m.fusion.memory_bytes() + m.pooling.memory_bytes() +
-         m.world.capacity() * sizeof(float) + m.slots.capacity() * sizeof(uint32_t);
+         (m.row_gates_buf.data() ? m.row_gates_buf.numel() * sizeof(float) : 0) + m.world.capacity() * sizeof(float) + m.slots.capacity() * sizeof(uint32_t);
 }
 
 size_t SemanticMap::payload_bytes_per_cell() const { return impl_->store.payload_bytes_per_cell(); }

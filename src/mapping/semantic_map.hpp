@@ -52,6 +52,16 @@ struct ScanObservations {
   nn::Tensor features;                   // [M, 256] mean of the points' features
   nn::Tensor probs;                      // [M, classes] mean of the points' detector probabilities
   std::vector<int32_t> points;           // [M] points per cell
+  // The cells' inputs as mixtures of the detector's rows, set by integrate
+  // for the LSTM `input_gates_of` (else that is null): row_gates [S + 1, 4H]
+  // is its first input product of each detector row (FusionLstm::input_gates)
+  // and cell m's product is the sum of mix_weight[k] * row_gates[mix_row[k]]
+  // over k in [mix_begin[m], mix_begin[m] + mix_count[m]): the product of
+  // the cell's mean feature up to rounding, for the cost of a few adds.
+  nn::Tensor row_gates;
+  std::vector<int32_t> mix_begin, mix_count, mix_row;
+  std::vector<float> mix_weight;
+  const nn::FusionLstm* input_gates_of = nullptr;
   double time = 0;
   int64_t frame = 0;
 };
@@ -89,8 +99,16 @@ class SemanticMap {
   // Fuses observations made by another map (its integrate() result) without
   // touching this map's occupancy: several fusion strategies or MNTDs over one
   // run share the detection, occupancy and pooling (the experiment's methods).
-  // Returns the milliseconds spent.
+  // Returns the milliseconds spent. An LSTM fusion steps from
+  // observations.input_gates when they were pooled for its LSTM, else from
+  // the features (the same up to rounding).
   double fuse(const ScanObservations& observations);
+
+  // integrate() pools the first input product of `lstm` per cell
+  // (ScanObservations::input_gates) also when this map's own fusion needs none
+  // (Bayes): maps that fuse() its observations with that LSTM then give the
+  // same bits as when they integrate themselves. Null: only for its own LSTM.
+  void pool_input_gates_for(const nn::FusionLstm* lstm);
 
   const SemanticMapConfig& config() const { return config_; }
   const OccupancyMap& occupancy() const { return occupancy_; }

@@ -117,6 +117,10 @@ InferSummary run_infer(const InferConfig& config, const mapping::Detector& detec
     }
   }
   mapping::SemanticMap& first = *maps[0];
+  // The LSTM maps that follow a Bayes map step from the same pooled input
+  // products as when they lead (the same bits whichever map leads).
+  for (size_t m = 1; m < maps.size(); ++m)
+    if (outputs[m].config.fusion != mapping::FusionType::kBayes) first.pool_input_gates_for(lstm);
   const double resolution = first.config().occupancy.resolution;
 
   mapping::MapRunConfig run;

@@ -651,6 +651,7 @@ TEST(SemanticMap, FuseOfAnotherMapsObservationsEqualsIntegrate) {
     own_config.fusion = type;
     own_config.mntd = Mntd::parse("1f");
     SemanticMap lead(lead_config, nullptr), own(own_config, &m.lstm), follower(own_config, &m.lstm);
+    lead.pool_input_gates_for(&m.lstm);  // as run_infer does when an LSTM map follows a Bayes map
     for (int i = 0; i < 4; ++i) {
       const int64_t frame = i == 3 ? 5 : i;  // a gap: frames 3 and 4 unobserved
       const ScanObservations& obs = lead.integrate(s.scans[i], s.poses[i], s.detections[i], 0.1 * frame, frame);
@@ -667,6 +668,72 @@ TEST(SemanticMap, FuseOfAnotherMapsObservationsEqualsIntegrate) {
     }
     EXPECT_EQ(follower.occupancy().tree().size(), 0u);  // the follower keeps no occupancy
   }
+}
+
+// The mixtures integrate hands the fusion: per cell its distinct detector
+// rows, weights summing to one, and mixing the detector's features with them
+// gives the cell's pooled feature.
+TEST(SemanticMap, RowMixturesRebuildThePooledFeatures) {
+  TinyLstm m;
+  const Scans s = make_scans(2, 9);
+  SemanticMapConfig config;
+  SemanticMap map(config, &m.lstm);
+  for (int i = 0; i < 2; ++i) {
+    const ScanObservations& obs = map.integrate(s.scans[i], s.poses[i], s.detections[i], 0.1 * i, i);
+    const Tensor& f = s.detections[i].features;
+    ASSERT_EQ(obs.mix_count.size(), obs.keys.size());
+    ASSERT_EQ(obs.row_gates.rows(), f.rows());
+    size_t mixed_cells = 0;
+    for (size_t c = 0; c < obs.keys.size(); ++c) {
+      std::vector<float> x(256, 0.0f);
+      float total = 0;
+      const int32_t k0 = obs.mix_begin[c];
+      ASSERT_GE(obs.mix_count[c], 1);
+      mixed_cells += obs.mix_count[c] > 1;
+      for (int32_t k = k0; k < k0 + obs.mix_count[c]; ++k) {
+        if (k > k0) EXPECT_LT(obs.mix_row[k - 1], obs.mix_row[k]);  // distinct rows, in order
+        total += obs.mix_weight[k];
+        for (int j = 0; j < 256; ++j) x[j] += obs.mix_weight[k] * f.at(obs.mix_row[k] * 256 + j);
+      }
+      EXPECT_NEAR(total, 1.0f, 1e-6f);
+      expect_near(x, row(obs.features, static_cast<int64_t>(c)), 1e-5f, "cell feature");
+    }
+    EXPECT_GT(mixed_cells, 10u);  // cells holding several clusters are tested too
+  }
+}
+
+// A lead that pools no input products for the follower's LSTM: the follower
+// steps from the pooled features instead, which is the same up to rounding.
+TEST(SemanticMap, FollowerStepsFromFeaturesWhenNoInputGatesWerePooledForItsLstm) {
+  TinyLstm m;
+  const Scans s = make_scans(4, 5);
+  SemanticMapConfig lead_config, own_config;
+  lead_config.fusion = FusionType::kBayes;
+  own_config.fusion = FusionType::kNap;
+  own_config.state_precision = StatePrecision::kF32;
+  SemanticMap lead(lead_config, nullptr), own(own_config, &m.lstm), follower(own_config, &m.lstm);
+  for (int i = 0; i < 4; ++i) {
+    const ScanObservations& obs = lead.integrate(s.scans[i], s.poses[i], s.detections[i], 0.1 * i, i);
+    EXPECT_EQ(obs.input_gates_of, nullptr);
+    follower.fuse(obs);
+    const ScanObservations& own_obs = own.integrate(s.scans[i], s.poses[i], s.detections[i], 0.1 * i, i);
+    EXPECT_EQ(own_obs.input_gates_of, &m.lstm);
+    EXPECT_EQ(own_obs.mix_count.size(), own_obs.keys.size());
+  }
+  const auto a = own.cells(), b = follower.cells();
+  ASSERT_EQ(a.size(), b.size());
+  ASSERT_GT(a.size(), 100u);
+  float worst = 0;
+  for (size_t i = 0; i < a.size(); ++i) {
+    ASSERT_EQ(a[i].key, b[i].key);
+    for (int k = 0; k < 4; ++k) worst = std::max(worst, std::abs(a[i].probs[k] - b[i].probs[k]));
+    std::vector<float> ha, ca, hb, cb;
+    ASSERT_TRUE(own.cell_state(a[i].key, &ha, &ca));
+    ASSERT_TRUE(follower.cell_state(b[i].key, &hb, &cb));
+    expect_near(ha, hb, 1e-4f, "h");
+    expect_near(ca, cb, 1e-4f, "c");
+  }
+  EXPECT_LT(worst, 1e-5f);
 }
 
 }  // namespace

@@ -681,4 +681,56 @@ TEST(Models, FusionLstmStepEqualsForwardOfOneStep) {
   }
 }
 
+// The map's path (FusionLstm::input_gates once per detector row, mixed per
+// cell by step_from_mixture) against step() on the mean features: the first
+// layer's product is linear, so the two agree up to rounding.
+TEST(Models, FusionLstmStepFromRowMixturesEqualsStepOfTheMean) {
+  FusionLstmConfig cfg;
+  cfg.input = 32;
+  cfg.hidden = 16;
+  ParamStore store;
+  FusionLstm net(store, cfg);
+  Rng rng(21);
+  net.init(rng);
+  const int64_t R = 9, N = 700, L = cfg.num_layers, H = cfg.hidden, G = 4 * H;
+  const Tensor rows = randn(Shape{R, cfg.input}, rng);
+  Tensor table = Tensor::empty(Shape{R, G});
+  net.input_gates(rows, table);
+  // Each cell: the mean of 1-3 distinct rows with point counts 1-5.
+  Tensor x = Tensor::zeros(Shape{N, cfg.input});
+  std::vector<int32_t> begin, count, index;
+  std::vector<float> weight;
+  for (int64_t m = 0; m < N; ++m) {
+    const int64_t parts = 1 + m % 3;
+    std::vector<float> w(parts);
+    float total = 0;
+    for (int64_t p = 0; p < parts; ++p) total += (w[p] = static_cast<float>(1 + (m + p) % 5));
+    begin.push_back(static_cast<int32_t>(index.size()));
+    count.push_back(static_cast<int32_t>(parts));
+    for (int64_t p = 0; p < parts; ++p) {
+      const int64_t r = (m * 7 + p * 4) % R;
+      index.push_back(static_cast<int32_t>(r));
+      weight.push_back(w[p] / total);
+      for (int64_t j = 0; j < cfg.input; ++j) x.at(m * cfg.input + j) += w[p] * rows.at(r * cfg.input + j);
+    }
+    for (int64_t j = 0; j < cfg.input; ++j) x.at(m * cfg.input + j) /= total;
+  }
+  Tensor h = randn(Shape{L, N, H}, rng, 0.5f), c = randn(Shape{L, N, H}, rng, 0.5f);
+  Tensor h2 = h.clone(), c2 = c.clone();
+  Tensor probs = Tensor::empty(Shape{N, cfg.num_classes}), probs2 = Tensor::empty(Shape{N, cfg.num_classes});
+  net.step(x, h, c, probs);
+  const InputMixture mix{&table, begin.data(), count.data(), index.data(), weight.data()};
+  net.step_from_mixture(N, mix, h2, c2, probs2);
+  expect_all_near(probs2, probs, 1e-5, "probs");
+  expect_all_near(h2, h, 1e-5, "h");
+  expect_all_near(c2, c, 1e-5, "c");
+  // One row's products are x W_ih0^T.
+  Tensor one = Tensor::empty(Shape{1, G});
+  net.input_gates(rows.rows_view(3, 4).clone(), one);
+  expect_all_near(one, table.rows_view(3, 4).clone(), 1e-5, "row 3");
+  // A row outside the table is refused.
+  index[5] = static_cast<int32_t>(R);
+  EXPECT_THROW(net.step_from_mixture(N, mix, h2, c2, probs2), std::invalid_argument);
+}
+
 }  // namespace

@@ -1,6 +1,7 @@
 #include "nn/models/fusion_lstm.hpp"
 
 #include <cmath>
+#include <stdexcept>
 
 #include "nn/gemm.hpp"
 #include "nn/lstm_kernels.hpp"
@@ -35,9 +36,34 @@ Var FusionLstm::forward(Tape* tape, const Tensor& x, Lstm::State& state, std::sp
 }
 
 void FusionLstm::step(const Tensor& x, Tensor& h, Tensor& c, Tensor& probs) const {
-  const int64_t N = x.rows(), In = config_.input, H = config_.hidden, L = config_.num_layers,
-                K = config_.num_classes, H4 = 4 * H;
-  check_shape("FusionLstm::step (x)", x, Shape{N, In});
+  check_shape("FusionLstm::step (x)", x, Shape{x.rows(), config_.input});
+  step_rows(x.rows(), x.data(), nullptr, h, c, probs);
+}
+
+void FusionLstm::step_from_mixture(int64_t N, const InputMixture& mix, Tensor& h, Tensor& c, Tensor& probs) const {
+  if (!mix.table || (N > 0 && (!mix.begin || !mix.count || !mix.index || !mix.weight)))
+    throw std::invalid_argument("FusionLstm::step_from_mixture: incomplete mixture");
+  check_shape("FusionLstm::step_from_mixture (table)", *mix.table, Shape{mix.table->rows(), 4 * config_.hidden});
+  const int64_t R = mix.table->rows();
+  for (int64_t m = 0; m < N; ++m)
+    for (int32_t k = mix.begin[m]; k < mix.begin[m] + mix.count[m]; ++k)
+      if (mix.index[k] < 0 || mix.index[k] >= R)
+        throw std::invalid_argument("FusionLstm::step_from_mixture: row " + std::to_string(mix.index[k]) +
+                                    " of a table of " + std::to_string(R));
+  step_rows(N, nullptr, &mix, h, c, probs);
+}
+
+void FusionLstm::input_gates(const Tensor& x, Tensor& out) const {
+  const int64_t R = x.rows(), In = config_.input, H4 = 4 * config_.hidden;
+  check_shape("FusionLstm::input_gates (x)", x, Shape{R, In});
+  check_shape("FusionLstm::input_gates (out)", out, Shape{R, H4});
+  if (R == 0) return;
+  gemm(false, true, R, H4, In, 1.0f, x.data(), In, store_.value(lstm_.w_ih[0]).data(), In, 0.0f, out.data(), H4);
+}
+
+void FusionLstm::step_rows(int64_t N, const float* x, const InputMixture* mix, Tensor& h, Tensor& c,
+                           Tensor& probs) const {
+  const int64_t In = config_.input, H = config_.hidden, L = config_.num_layers, K = config_.num_classes, H4 = 4 * H;
   check_shape("FusionLstm::step (h)", h, Shape{L, N, H});
   check_shape("FusionLstm::step (c)", c, Shape{L, N, H});
   check_shape("FusionLstm::step (probs)", probs, Shape{N, K});
@@ -62,13 +88,27 @@ void FusionLstm::step(const Tensor& x, Tensor& h, Tensor& c, Tensor& probs) cons
   for (int64_t b = 0; b < nblocks; ++b) {
     const int64_t r0 = b * kCellBlock, n = std::min(N, r0 + kCellBlock) - r0;
     float* g = gates[omp_get_thread_num()].data();
-    const float* in = x.data() + r0 * In;
+    const float* in = x ? x + r0 * In : nullptr;
     int64_t in_cols = In;
     for (int64_t l = 0; l < L; ++l) {
       float* hl = h.data() + (l * N + r0) * H;
       float* cl = c.data() + (l * N + r0) * H;
-      for (int64_t r = 0; r < n; ++r) std::copy(bias[l], bias[l] + H4, g + r * H4);
-      gemm(false, true, n, H4, in_cols, 1.0f, in, in_cols, wih[l], in_cols, 1.0f, g, H4);
+      if (l == 0 && mix) {  // the input product as a mixture of table rows, plus the bias
+        const float* table = mix->table->data();
+        for (int64_t r = 0; r < n; ++r) {
+          float* gr = g + r * H4;
+          std::copy(bias[0], bias[0] + H4, gr);
+          const int32_t k0 = mix->begin[r0 + r], k1 = k0 + mix->count[r0 + r];
+          for (int32_t k = k0; k < k1; ++k) {
+            const float w = mix->weight[k];
+            const float* t = table + static_cast<int64_t>(mix->index[k]) * H4;
+            for (int64_t j = 0; j < H4; ++j) gr[j] += w * t[j];
+          }
+        }
+      } else {
+        for (int64_t r = 0; r < n; ++r) std::copy(bias[l], bias[l] + H4, g + r * H4);
+        gemm(false, true, n, H4, in_cols, 1.0f, in, in_cols, wih[l], in_cols, 1.0f, g, H4);
+      }
       gemm(false, true, n, H4, H, 1.0f, hl, H, whh[l], H, 1.0f, g, H4);
       lstm_cell_forward(hl, cl, nullptr, g, cl, n, H);
       in = hl;

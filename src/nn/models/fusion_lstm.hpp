@@ -17,6 +17,17 @@ struct FusionLstmConfig {
   int64_t num_classes = 4;
 };
 
+// The first layer's input products of N rows as mixtures of the rows of a
+// table (FusionLstm::input_gates of R observations): row m's product is the
+// sum of weight[k] * table[index[k]] over k in [begin[m], begin[m] + count[m]).
+struct InputMixture {
+  const Tensor* table = nullptr;  // [R, 4H]
+  const int32_t* begin = nullptr;  // [N]
+  const int32_t* count = nullptr;  // [N]
+  const int32_t* index = nullptr;  // rows of table, each in [0, R)
+  const float* weight = nullptr;
+};
+
 class FusionLstm {
  public:
   FusionLstm(ParamStore& store, const FusionLstmConfig& config = {});
@@ -38,7 +49,20 @@ class FusionLstm {
   // Runs in blocks of cells so the gate buffers stay in cache.
   void step(const Tensor& x, Tensor& h, Tensor& c, Tensor& probs) const;
 
+  // The first layer's input product of R observations without its bias:
+  // out [R, 4H] = x W_ih0^T, x [R, In]. It is linear in x, so the mean of
+  // such rows is the product of the mean observation (up to rounding): the
+  // map computes it once per detector row (cluster) and mixes the rows per
+  // cell, instead of one product per cell.
+  void input_gates(const Tensor& x, Tensor& out) const;
+  // step() for N rows whose first input product is given as mixtures of
+  // input_gates() rows, in place of the product of x.
+  void step_from_mixture(int64_t N, const InputMixture& mix, Tensor& h, Tensor& c, Tensor& probs) const;
+
  private:
+  // One of x [N, In] or mix (the other null).
+  void step_rows(int64_t N, const float* x, const InputMixture* mix, Tensor& h, Tensor& c, Tensor& probs) const;
+
   ParamStore& store_;
   FusionLstmConfig config_;
   Lstm lstm_;
