@@ -14,6 +14,10 @@ void add_train(CLI::App& app) {
   train->require_subcommand(1);
 
   auto opts = std::make_shared<pipeline::TrainDetectorJob>();
+  // Pretraining's recipe (docs/DESIGN.md, "Weight averaging and dropout"):
+  // fine-tuning (--data) keeps its own, below.
+  opts->train.ema = pipeline::kPretrainEma;
+  opts->train.dropout = pipeline::kPretrainDropout;
   CLI::App* det = train->add_subcommand(
       "detector",
       "Train the single-scan detector (PointNet with objectness pooling): on a KITTI object\n"
@@ -48,6 +52,9 @@ void add_train(CLI::App& app) {
   det->add_option("--mix-sim", opts->mix_sim_per_class,
                   "With --kitti: add this many simulated clusters per class to the training side")
       ->capture_default_str()->check(CLI::NonNegativeNumber)->needs("--kitti");
+  det->add_option("--mix-sim-background", opts->mix_sim_background,
+                  "With --kitti: add this many simulated background clusters (no simulated objects)")
+      ->capture_default_str()->check(CLI::NonNegativeNumber)->needs("--kitti");
   auto cv_folds = std::make_shared<int>(0);
   det->add_option("--cv", *cv_folds,
                   "With --kitti: K-fold cross-validation by frame (OUT/fold-K/, OUT/cv.json) instead of one training")
@@ -58,6 +65,13 @@ void add_train(CLI::App& app) {
       ->capture_default_str()->check(CLI::Range(0.0f, 1.0f));
   det->add_option("--batch", opts->train.batch, "Clusters per mini-batch")->capture_default_str()->check(CLI::PositiveNumber);
   det->add_option("--clip", opts->train.clip_grad_norm, "Gradient-norm clipping (0: off)")->capture_default_str();
+  det->add_option("--weight-decay", opts->train.weight_decay, "L2 weight decay (Adam)")
+      ->capture_default_str()->check(CLI::NonNegativeNumber);
+  det->add_option("--ema", opts->train.ema,
+                  "Exponential moving average of the weights, decay per mini-batch (0: off, the last weights)")
+      ->capture_default_str()->check(CLI::Range(0.0f, 0.9999f));
+  det->add_option("--dropout", opts->train.dropout, "Dropout on the object feature before the classifier")
+      ->capture_default_str()->check(CLI::Range(0.0f, 0.9f));
   det->add_option("--per-class", opts->per_class, "Simulated clusters per class")
       ->capture_default_str()->check(CLI::PositiveNumber);
   det->add_option("--val-fraction", opts->val_fraction, "Fraction held out for validation (--kitti: whole frames)")
@@ -84,6 +98,8 @@ void add_train(CLI::App& app) {
       if (det->get_option("--steps")->count() == 0) opts->train.steps_per_epoch = 0;
       if (det->get_option("--class-balance")->count() == 0) opts->train.class_balance = 0.0f;
       if (det->get_option("--class-weights")->count() == 0) opts->train.class_weights = true;
+      if (det->get_option("--ema")->count() == 0) opts->train.ema = 0.0f;
+      if (det->get_option("--dropout")->count() == 0) opts->train.dropout = 0.0f;
     }
     if (*cv_folds > 0) {
       const pipeline::DetectorCvResult r = pipeline::run_detector_cv(*opts, *cv_folds);

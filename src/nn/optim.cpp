@@ -1,6 +1,8 @@
 #include "nn/optim.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <stdexcept>
 
 namespace roctomap::nn {
 namespace {
@@ -33,7 +35,10 @@ Adam::Adam(ParamStore& store, const AdamOptions& opt)
     : Optimizer(store, opt.lr),
       opt_(opt),
       m_(Tensor::zeros(Shape{store.numel()})),
-      v_(Tensor::zeros(Shape{store.numel()})) {}
+      v_(Tensor::zeros(Shape{store.numel()})) {
+  if (opt.ema < 0.0f || opt.ema >= 1.0f) throw std::invalid_argument("Adam: ema must be in [0, 1)");
+  if (opt.ema > 0.0f) average_ = store.flat_values().clone();
+}
 
 void Adam::step() {
   ++steps_;
@@ -54,9 +59,20 @@ void Adam::step() {
     v[i] = b2 * v[i] + (1.0f - b2) * d * d;
     p[i] -= step_size * m[i] / (std::sqrt(v[i]) * inv_sqrt_bc2 + eps);
   }
+  if (opt_.ema > 0.0f) {
+    const float t = static_cast<float>(steps_ - 1);
+    const float d = std::min(opt_.ema, (1.0f + t) / (10.0f + t));
+    float* a = average_.data();
+#pragma omp parallel for simd if (n > kParallelMin) schedule(static)
+    for (int64_t i = 0; i < n; ++i) a[i] = d * a[i] + (1.0f - d) * p[i];
+  }
 }
 
-std::vector<NamedTensor> Adam::state() { return {{"exp_avg", m_}, {"exp_avg_sq", v_}}; }
+std::vector<NamedTensor> Adam::state() {
+  std::vector<NamedTensor> s{{"exp_avg", m_}, {"exp_avg_sq", v_}};
+  if (opt_.ema > 0.0f) s.push_back({"weight_average", average_});
+  return s;
+}
 
 float clip_grad_norm(ParamStore& store, float max_norm) {
   Tensor g = store.flat_grads();

@@ -56,17 +56,28 @@ struct AdamOptions {
   float beta2 = 0.999f;
   float eps = 1e-8f;
   float weight_decay = 0.0f;  // L2 added to the gradient, as torch.optim.Adam
+  // > 0: an exponential moving average of the parameters after every step
+  // (Keras' use_ema / ema_momentum), with the warm-up of TensorFlow's
+  // ExponentialMovingAverage(num_updates): decay_t = min(ema, (1 + t) / (10 + t)),
+  // so the first steps do not average towards the initialisation.
+  float ema = 0.0f;
 };
-// PyTorch's Adam (bias-corrected moments).
+// PyTorch's Adam (bias-corrected moments), optionally keeping the average.
 class Adam : public Optimizer {
  public:
   Adam(ParamStore& store, const AdamOptions& opt);
   void step() override;
+  // exp_avg, exp_avg_sq and, with ema, weight_average.
   std::vector<NamedTensor> state() override;
+  // The averaged parameters [numel] in the store's flat layout (ema > 0; the
+  // initial parameters before the first step).
+  Tensor& average() { return average_; }
+  bool averaging() const { return opt_.ema > 0.0f; }
 
  private:
   AdamOptions opt_;
   Tensor m_, v_;
+  Tensor average_;
 };
 
 // lr(epoch) = lr0 * decay^epoch (the paper: decay 0.95 per epoch).

@@ -2,6 +2,7 @@
 #include <stdexcept>
 
 #include "pipeline/experiment.hpp"
+#include "pipeline/train_detector_job.hpp"
 
 namespace roctomap::pipeline {
 using nlohmann::json;
@@ -17,6 +18,8 @@ ExperimentConfig experiment_preset(const std::string& name) {
   c.finetune.class_balance = 0.0f;
   c.finetune.class_weights = true;
   c.finetune.steps_per_epoch = 0;
+  c.pretrain.ema = kPretrainEma;
+  c.pretrain.dropout = kPretrainDropout;
   if (name == "small") {
     c.fusion.epochs = 10;
   } else if (name == "paper") {
@@ -37,7 +40,8 @@ json detector_train_json(const DetectorTrainConfig& t) {
                {"dropout_max", a.dropout_max}, {"occlusion_prob", a.occlusion_prob},
                {"occlusion_max", a.occlusion_max}, {"min_points", a.min_points}};
   return {{"epochs", t.epochs}, {"lr", t.lr}, {"lr_decay", t.lr_decay}, {"batch", t.batch},
-          {"steps_per_epoch", t.steps_per_epoch}, {"clip", t.clip_grad_norm}, {"class_balance", t.class_balance},
+          {"steps_per_epoch", t.steps_per_epoch}, {"clip", t.clip_grad_norm}, {"weight_decay", t.weight_decay},
+          {"ema", t.ema}, {"dropout", t.dropout}, {"class_balance", t.class_balance},
           {"class_weights", t.class_weights}, {"augment", augment}, {"seed", t.seed}};
 }
 

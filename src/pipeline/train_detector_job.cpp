@@ -49,10 +49,19 @@ std::vector<ObjectSample> kitti_samples(const TrainDetectorJob& job, KittiSample
 
 // Simulated clusters added to KITTI training (their source stays -1: never held out).
 void add_simulated(const TrainDetectorJob& job, std::vector<ObjectSample>& train) {
-  if (job.mix_sim_per_class <= 0) return;
-  spdlog::info("adding {} simulated clusters per class", job.mix_sim_per_class);
-  std::vector<ObjectSample> sim = simulate_object_set(job.mix_sim_per_class, job.sim, job.train.seed + 17);
-  train.insert(train.end(), std::make_move_iterator(sim.begin()), std::make_move_iterator(sim.end()));
+  if (job.mix_sim_per_class <= 0 && job.mix_sim_background <= 0) return;
+  if (job.mix_sim_per_class > 0) {
+    spdlog::info("adding {} simulated clusters per class", job.mix_sim_per_class);
+    std::vector<ObjectSample> sim = simulate_object_set(job.mix_sim_per_class, job.sim, job.train.seed + 17);
+    train.insert(train.end(), std::make_move_iterator(sim.begin()), std::make_move_iterator(sim.end()));
+  }
+  if (job.mix_sim_background > 0) {
+    // Simulated objects do not look like KITTI's; simulated background
+    // structures only widen what background looks like.
+    spdlog::info("adding {} simulated background clusters", job.mix_sim_background);
+    nn::Rng rng(job.train.seed + 19);
+    for (int i = 0; i < job.mix_sim_background; ++i) train.push_back(simulate_object(kBackground, job.sim, rng));
+  }
   shuffle_samples(train, job.train.seed + 18);
 }
 
@@ -198,6 +207,8 @@ DetectorCvResult run_detector_cv(const TrainDetectorJob& job, int folds) {
   for (int k = 0; k < folds; ++k) {
     nlohmann::json f = detector_eval_json(r.folds[k]);
     f["frames"] = r.fold_frames[k];
+    f["labels"] = r.folds[k].labels;
+    f["probs"] = r.folds[k].probs;
     j["folds"].push_back(f);
   }
   core::write_text_atomic((fs::path(job.train.out_dir) / "cv.json").string(), j.dump(2) + "\n");

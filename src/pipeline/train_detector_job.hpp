@@ -20,6 +20,13 @@
 
 namespace roctomap::pipeline {
 
+// Pretraining's recipe beside DetectorTrainConfig's defaults, for `train
+// detector` (KITTI or simulated) and the experiment's pretraining; fine-tuning
+// on mapping days keeps the recipe Table I was measured with (off). Chosen by
+// frame-level cross-validation (docs/DESIGN.md, "Weight averaging and dropout").
+inline constexpr float kPretrainEma = 0.99f;      // DetectorTrainConfig::ema
+inline constexpr float kPretrainDropout = 0.3f;   // DetectorTrainConfig::dropout
+
 struct TrainDetectorJob {
   // Optimisation and output (train.out_dir); train.seed also seeds the data,
   // the initialisation and the shuffle before the split.
@@ -32,6 +39,7 @@ struct TrainDetectorJob {
   KittiSamples kitti_samples = KittiSamples::ClustersAndBoxes;  // training samples of kitti_dir
   int per_class = 300;           // simulated clusters per class (without kitti_dir)
   int mix_sim_per_class = 0;     // with kitti_dir: simulated clusters per class added to the training side
+  int mix_sim_background = 0;    // with kitti_dir: simulated background clusters only (walls, poles, bushes...)
   SyntheticObjectConfig sim;     // its max_points bounds the clusters of every source
   // Fine-tuning on mapping days.
   std::string data_root;         // SemanticKITTI-layout root

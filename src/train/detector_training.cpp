@@ -1,5 +1,6 @@
 #include "train/detector_training.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 
@@ -38,6 +39,12 @@ std::vector<size_t> epoch_order(const std::vector<ObjectSample>& set, const Dete
   std::vector<int> labels(set.size());
   for (size_t i = 0; i < set.size(); ++i) labels[i] = set[i].label;
   return balanced_draws(labels, kNumClasses, cfg.class_balance, draws, rng);
+}
+
+// Exchanges the store's parameters with `other` (the weight average, same flat layout).
+void swap_values(nn::ParamStore& store, nn::Tensor& other) {
+  nn::Tensor v = store.flat_values();
+  std::swap_ranges(v.data(), v.data() + v.numel(), other.data());
 }
 
 nn::WeightsMeta detector_meta(const nn::PointNet& model) {
@@ -96,6 +103,8 @@ ClusterEval evaluate_clusters(const nn::PointNet& model, const std::vector<Objec
       const float* p = probs.data() + k * kNumClasses;
       const int pred = static_cast<int>(std::max_element(p, p + kNumClasses) - p);
       ++ev.confusion[y][pred];
+      ev.labels.push_back(y);
+      ev.probs.insert(ev.probs.end(), p, p + kNumClasses);
       loss -= std::log(std::max(p[y], 1e-12f));
       ++counted;
     }
@@ -126,7 +135,7 @@ std::vector<DetectorEpoch> train_detector(nn::PointNet& model, const std::vector
   const std::string final_path = (fs::path(cfg.out_dir) / "detector.h5").string();
 
   nn::ParamStore& store = model.store();
-  nn::Adam adam(store, nn::AdamOptions{.lr = cfg.lr});
+  nn::Adam adam(store, nn::AdamOptions{.lr = cfg.lr, .weight_decay = cfg.weight_decay, .ema = cfg.ema});
   TrainingLog<DetectorEpoch> log(cfg.out_dir, detector_curves());
   log.resume(cfg.resume, store, adam, model.architecture(), "detector");
   const int start_epoch = log.start_epoch();
@@ -156,7 +165,8 @@ std::vector<DetectorEpoch> train_detector(nn::PointNet& model, const std::vector
       ClusterBatch b = make_batch(train, order, first, last, cfg.augment ? &rng : nullptr, cfg.augmentation);
       core::GovernedThreads::Unit unit(threads, static_cast<double>(b.segment.size()));
       store.zero_grad();
-      nn::PointNet::Output out = model.forward(&tape, b.points, b.segment, static_cast<int64_t>(last - first));
+      nn::PointNet::Output out = model.forward(&tape, b.points, b.segment, static_cast<int64_t>(last - first),
+                                               cfg.dropout, cfg.dropout > 0 ? &rng : nullptr);
       nn::Var loss = nn::cross_entropy(out.logits, b.labels, loss_opt);
       tape.backward(loss);
       tape.clear();
@@ -180,7 +190,11 @@ std::vector<DetectorEpoch> train_detector(nn::PointNet& model, const std::vector
     e.lr = adam.lr();
     e.train_loss = loss_sum / seen;
     e.train_accuracy = static_cast<double>(correct) / seen;
-    if (!val.empty()) record_validation(e, evaluate_clusters(model, val, cfg.batch));
+    if (!val.empty()) {
+      if (adam.averaging()) swap_values(store, adam.average());
+      record_validation(e, evaluate_clusters(model, val, cfg.batch));
+      if (adam.averaging()) swap_values(store, adam.average());
+    }
     e.seconds = bar.elapsed_seconds();
     if (cfg.progress) {
       char status[128];
@@ -193,6 +207,8 @@ std::vector<DetectorEpoch> train_detector(nn::PointNet& model, const std::vector
     info.epoch = epoch + 1;
     log.end_epoch(e, info, store, adam);
   }
+  // The trained model is the average (the checkpoint keeps both for resume).
+  if (adam.averaging()) swap_values(store, adam.average());
   nn::save_weights(final_path, store, detector_meta(model));
   return log.history();
 }

@@ -24,6 +24,12 @@ struct DetectorTrainConfig {
   float lr_decay = 0.95f;
   int batch = 32;              // clusters per mini-batch
   float clip_grad_norm = 0.0f; // 0: off
+  float weight_decay = 0.0f;   // Adam's L2 term
+  // Weight averaging: > 0 keeps an exponential moving average of the weights
+  // (decay per mini-batch, nn::AdamOptions::ema); validation and the saved
+  // detector use the average. 0: the last step's weights.
+  float ema = 0.0f;
+  float dropout = 0.0f;        // on the object feature before the classifier (training only)
   // Against class imbalance: batches drawn with p(class) ∝ n^(1 - class_balance)
   // (0: the natural mix, each cluster once an epoch in a shuffled order; 1:
   // every class equally often), and/or inverse-frequency weights in the loss
@@ -64,6 +70,10 @@ struct DetectorEpoch {
 struct ClusterEval {
   double loss = 0, accuracy = 0, mean_accuracy = 0;
   std::vector<std::vector<int64_t>> confusion;  // [truth][predicted]
+  // evaluate_clusters: each scored cluster's label and class probabilities
+  // [clusters, classes] (what a post-hoc prior correction works on).
+  std::vector<int32_t> labels;
+  std::vector<float> probs;
 };
 ClusterEval evaluate_clusters(const nn::PointNet& model, const std::vector<ObjectSample>& set, int batch);
 

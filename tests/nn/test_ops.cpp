@@ -649,6 +649,35 @@ TEST(Models, PointNetInferEqualsForwardPlusSoftmax) {
   expect_all_near(probs, ref_probs, 1e-4, "probs");
 }
 
+// Dropout acts on the classifier's input only: the object features are the
+// undropped ones, the logits change, and p = 0 is the plain forward.
+TEST(Models, PointNetDropoutOnlyBeforeTheClassifier) {
+  PointNetConfig cfg;
+  cfg.point_mlp = {3, 16, 32};
+  cfg.object_mlp = {32, 24, 16};
+  ParamStore store;
+  PointNet net(store, cfg);
+  Rng rng(21);
+  net.init(rng);
+  const int64_t N = 60, S = 3;
+  Tensor points = Tensor::empty(Shape{N, 3});
+  std::vector<int32_t> seg(N);
+  for (int64_t r = 0; r < N; ++r) {
+    seg[r] = static_cast<int32_t>(r % S);
+    for (int k = 0; k < 3; ++k) points.at(r * 3 + k) = rng.normal();
+  }
+  const PointNet::Output plain = net.forward(nullptr, points, seg, S);
+  Rng d1(5), d0(5);
+  const PointNet::Output dropped = net.forward(nullptr, points, seg, S, 0.5f, &d1);
+  const PointNet::Output zero = net.forward(nullptr, points, seg, S, 0.0f, &d0);
+  expect_all_near(dropped.features.value, plain.features.value, 0.0, "features");
+  expect_all_near(zero.logits.value, plain.logits.value, 0.0, "logits with p = 0");
+  double diff = 0;
+  for (int64_t i = 0; i < plain.logits.value.numel(); ++i)
+    diff = std::max<double>(diff, std::abs(dropped.logits.value.at(i) - plain.logits.value.at(i)));
+  EXPECT_GT(diff, 1e-3) << "dropout did not change the logits";
+}
+
 TEST(Models, FusionLstmStepEqualsForwardOfOneStep) {
   FusionLstmConfig cfg;
   cfg.input = 24;

@@ -251,6 +251,43 @@ TEST(Optim, AdamWeightDecayFollowsPyTorch) {
   for (int i = 0; i < 3; ++i) EXPECT_NEAR(got[i], p[i], 1e-6) << i;
 }
 
+TEST(Optim, AdamWeightAverageIsTheWarmedUpEmaOfTheSteps) {
+  // Plain Adam gives the parameter sequence p_1..p_t; the average starts at
+  // p_0 and follows a = d a + (1 - d) p_t with d = min(ema, t / (9 + t)),
+  // t = 1, 2, ... (TensorFlow's num_updates warm-up). Checked in double
+  // against the sequence of a second Adam without averaging.
+  TwoParams P, Q;
+  const float ema = 0.2f;  // below the warm-up from the third step on
+  Adam averaged(P.store, AdamOptions{.lr = 0.05f, .ema = ema});
+  Adam plain(Q.store, AdamOptions{.lr = 0.05f});
+  ASSERT_TRUE(averaged.averaging());
+  ASSERT_FALSE(plain.averaging());
+  const std::vector<float> p0 = P.values();
+  std::vector<double> a(p0.begin(), p0.end());
+  const float grads[4][3] = {{0.5f, -1.0f, 2.0f}, {-0.25f, 0.75f, 1.0f}, {1.5f, 0.1f, -3.0f}, {0.2f, 0.2f, 0.2f}};
+  for (int s = 0; s < 4; ++s) {
+    P.set_grads(grads[s][0], grads[s][1], grads[s][2]);
+    Q.set_grads(grads[s][0], grads[s][1], grads[s][2]);
+    averaged.step();
+    plain.step();
+    const double d = std::min<double>(ema, (1.0 + s) / (10.0 + s));
+    const std::vector<float> q = Q.values();
+    for (int i = 0; i < 3; ++i) a[i] = d * a[i] + (1 - d) * q[i];
+  }
+  // Averaging does not change the steps themselves.
+  EXPECT_EQ(P.values(), Q.values());
+  // The average has the store's flat layout (parameters at their offsets).
+  const int64_t at[3] = {P.store.entry(P.a).offset, P.store.entry(P.a).offset + 1, P.store.entry(P.b).offset};
+  for (int i = 0; i < 3; ++i) EXPECT_NEAR(averaged.average().at(at[i]), a[i], 1e-6) << i;
+  EXPECT_NE(averaged.average().at(at[0]), P.values()[0]);
+  // The average is optimizer state: a checkpoint carries it.
+  const std::vector<NamedTensor> st = averaged.state();
+  ASSERT_EQ(st.size(), 3u);
+  EXPECT_EQ(st[2].name, "weight_average");
+  EXPECT_EQ(plain.state().size(), 2u);
+  EXPECT_THROW(Adam(P.store, AdamOptions{.ema = 1.0f}), std::invalid_argument);
+}
+
 TEST(Optim, ExponentialLr) {
   EXPECT_EQ(exponential_lr(0.1f, 0.95f, 0), 0.1f);
   EXPECT_NEAR(exponential_lr(0.1f, 0.95f, 1), 0.095, 1e-8);

@@ -61,7 +61,13 @@ TEST(DetectorTraining, SimulatedClustersAreClassifiedWellAboveChance) {
   fs::remove_all(dir);
 }
 
-TEST(DetectorTraining, ResumeReachesTheWeightsOfAnUninterruptedRun) {
+// Exact resume, plain and with the pretraining recipe (weight average and
+// dropout: the average is optimizer state in the checkpoint, the dropout
+// masks come from the epoch's Rng).
+class DetectorResume : public ::testing::TestWithParam<bool> {};
+
+TEST_P(DetectorResume, ReachesTheWeightsOfAnUninterruptedRun) {
+  const bool recipe = GetParam();
   SyntheticObjectConfig sim;
   sim.max_points = 64;
   const auto train = simulate_object_set(12, sim, 1);
@@ -73,9 +79,12 @@ TEST(DetectorTraining, ResumeReachesTheWeightsOfAnUninterruptedRun) {
     model.init(rng);
     DetectorTrainConfig cfg = small_config(dir, epochs);
     cfg.resume = resume;
+    cfg.steps_per_epoch = 10;
+    if (recipe) cfg.ema = 0.99f, cfg.dropout = 0.3f;
     return train_detector(model, train, val, cfg);
   };
-  const fs::path straight = fresh_dir("straight"), resumed = fresh_dir("resumed");
+  const std::string tag = recipe ? "_recipe" : "";
+  const fs::path straight = fresh_dir("straight" + tag), resumed = fresh_dir("resumed" + tag);
   fresh_model_run(straight, 3, false);
   fresh_model_run(resumed, 1, false);  // "interrupted" after one epoch
   const auto history = fresh_model_run(resumed, 3, true);
@@ -87,6 +96,42 @@ TEST(DetectorTraining, ResumeReachesTheWeightsOfAnUninterruptedRun) {
   EXPECT_EQ(differing, 0u) << "parameters differ after resume";
   fs::remove_all(straight);
   fs::remove_all(resumed);
+}
+
+INSTANTIATE_TEST_SUITE_P(PlainAndRecipe, DetectorResume, ::testing::Bool());
+
+// With weight averaging the saved detector is the average kept in the
+// checkpoint's optimizer state, not the last step's weights; validation
+// scores the average too.
+TEST(DetectorTraining, SavedDetectorIsTheWeightAverage) {
+  SyntheticObjectConfig sim;
+  sim.max_points = 64;
+  const auto train = simulate_object_set(12, sim, 1);
+  const auto val = simulate_object_set(8, sim, 2);
+  const fs::path dir = fresh_dir("average");
+  nn::ParamStore store;
+  nn::PointNet model(store);
+  nn::Rng rng(3);
+  model.init(rng);
+  DetectorTrainConfig cfg = small_config(dir, 2);
+  cfg.steps_per_epoch = 10;
+  cfg.ema = 0.9f;
+  const auto history = train_detector(model, train, val, cfg);
+  const std::vector<float> saved = trained_weights(dir);
+  EXPECT_EQ(store.flat_values().to_vector(), saved) << "the model left in the store is the saved one";
+
+  nn::ParamStore raw;
+  nn::PointNet again(raw);
+  nn::Adam adam(raw, nn::AdamOptions{.ema = cfg.ema});
+  nn::load_checkpoint((dir / "checkpoint.h5").string(), raw, adam, again.architecture());
+  EXPECT_EQ(adam.average().to_vector(), saved);
+  const std::vector<float> last = raw.flat_values().to_vector();
+  size_t differing = 0;
+  for (size_t i = 0; i < last.size(); ++i) differing += last[i] != saved[i];
+  EXPECT_GT(differing, last.size() / 2) << "the average equals the last weights";
+  // The last epoch's validation is the saved model's.
+  EXPECT_NEAR(history.back().val_loss, evaluate_clusters(model, val, cfg.batch).loss, 1e-5);
+  fs::remove_all(dir);
 }
 
 // The weights do not depend on the thread count, fixed or chosen step by step

@@ -48,12 +48,13 @@ std::string PointNet::architecture() const {
 }
 
 PointNet::Output PointNet::forward(Tape* tape, const Tensor& points, std::span<const int32_t> segment,
-                                   int64_t S) const {
+                                   int64_t S, float dropout_p, Rng* dropout_rng) const {
   const Binder p{&store_, tape};
   Var point_features = point_mlp_(p, Var(points));               // [N, 1024]
   Var pooled = segment_max(point_features, segment, S);          // [S, 1024] objectness pooling
   Var features = object_mlp_(p, pooled);                         // [S, 256]
-  Var logits = classifier_(p, features);                         // [S, classes]
+  Var head = dropout_rng ? dropout(features, dropout_p, true, *dropout_rng) : features;
+  Var logits = classifier_(p, head);                             // [S, classes]
   return {features, logits};
 }
 

@@ -34,7 +34,11 @@ class PointNet {
     Var logits;    // [S, num_classes]
   };
   // points [N, 3] (already centred per cluster), segment [N] in [0, S).
-  Output forward(Tape* tape, const Tensor& points, std::span<const int32_t> segment, int64_t S) const;
+  // With a dropout rng (training), inverted dropout with probability
+  // `dropout` on the object feature before the classifier, as PointNet's
+  // classification head does (its keep ratio 0.7); `features` stays undropped.
+  Output forward(Tape* tape, const Tensor& points, std::span<const int32_t> segment, int64_t S,
+                 float dropout = 0.0f, Rng* dropout_rng = nullptr) const;
 
   // Inference without a tape: the point MLP and the pooling run block by block,
   // so the [N, 1024] activations never exist at once. Writes features [S, 256]
