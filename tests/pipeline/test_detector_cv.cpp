@@ -4,6 +4,7 @@
 // what its README says: 30 labelled frames cropped to the camera's view.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -54,6 +55,19 @@ TEST_F(DetectorCv, FoldsPartitionTheFramesAndPoolTheirScores) {
   EXPECT_EQ(j["folds"].size(), 3u);
   EXPECT_EQ(j["confusion"], nlohmann::json(r.pooled.confusion));
   EXPECT_DOUBLE_EQ(j["overall_accuracy"].get<double>(), r.pooled.accuracy);
+  // Each fold's per-cluster labels and probabilities give back its confusion.
+  for (size_t k = 0; k < 3; ++k) {
+    const nlohmann::json& f = j["folds"][k];
+    const auto labels = f["labels"].get<std::vector<int>>();
+    const auto probs = f["probs"].get<std::vector<float>>();
+    ASSERT_EQ(probs.size(), labels.size() * kNumClasses) << "fold " << k;
+    std::vector<std::vector<int64_t>> confusion(kNumClasses, std::vector<int64_t>(kNumClasses, 0));
+    for (size_t i = 0; i < labels.size(); ++i) {
+      const float* p = probs.data() + i * kNumClasses;
+      ++confusion[labels[i]][std::max_element(p, p + kNumClasses) - p];
+    }
+    EXPECT_EQ(confusion, r.folds[k].confusion) << "fold " << k;
+  }
   for (int k = 1; k <= 3; ++k)
     EXPECT_TRUE(std::filesystem::exists(path("cv") + "/fold-" + std::to_string(k) + "/detector.h5"));
   EXPECT_THROW(pipeline::run_detector_cv(job, 7), std::invalid_argument) << "more folds than frames";
