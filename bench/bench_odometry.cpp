@@ -41,9 +41,20 @@ std::vector<Eigen::Vector3d> kitti_points(const data::KittiRawDrive& drive, size
   return p;
 }
 
+// Odometry settings overridden from the environment (debugging only):
+// ROCTOMAP_VOXEL, ROCTOMAP_WARMUP (point-to-plane scans), ROCTOMAP_MAX_POINTS,
+// ROCTOMAP_PLANE_REFINEMENT (0 or 1).
+odometry::OdometryConfig config_from_env(odometry::OdometryConfig c = {}) {
+  if (const char* v = std::getenv("ROCTOMAP_VOXEL")) c.voxel_size = std::atof(v);
+  if (const char* v = std::getenv("ROCTOMAP_WARMUP")) c.plane_warmup_scans = std::atoi(v);
+  if (const char* v = std::getenv("ROCTOMAP_MAX_POINTS")) c.max_points_per_voxel = std::atoi(v);
+  if (const char* v = std::getenv("ROCTOMAP_PLANE_REFINEMENT")) c.plane_refinement = std::atoi(v) != 0;
+  return c;
+}
+
 int kitti_drift(const std::string& day_dir, const std::string& drive_name) {
   const data::KittiRawDrive drive = data::KittiRawDrive::open(day_dir, drive_name);
-  odometry::OdometryConfig cfg;  // KISS-ICP's defaults for a 100 m lidar
+  const odometry::OdometryConfig cfg = config_from_env();  // KISS-ICP's defaults for a 100 m lidar, and ours
   odometry::LidarOdometry odom(cfg);
   std::vector<odometry::Pose> truth, est;
   double ms = 0;
@@ -130,20 +141,25 @@ int kitti_pair(const std::string& day_dir, const std::string& drive_name, size_t
   return 0;
 }
 
-// The same per-scan trace for a day of a simulated (SemanticKITTI) dataset.
+// The same per-scan trace for a day of a simulated (SemanticKITTI) dataset,
+// started at its true first pose: the position error split along and across
+// the true direction of travel, and the yaw error.
 int seq_trace(const std::string& root, const std::string& day) {
   const data::SemanticKittiSequence seq = data::SemanticKittiSequence::open(root, day, data::default_semantickitti_class_map());
-  odometry::LidarOdometry odom{odometry::OdometryConfig{}, seq.pose(0)};
+  odometry::LidarOdometry odom{config_from_env(), seq.pose(0)};
   odometry::Pose last_true = seq.pose(0), last_est = seq.pose(0);
+  const auto yaw = [](const odometry::Pose& p) { return std::atan2(p(1, 0), p(0, 0)) * 57.29577951308232; };
   for (size_t i = 0; i < seq.size(); ++i) {
     const odometry::FrameResult& r = odom.register_frame(pipeline::scan_points(seq.scan(i)));
     const odometry::Pose dt = last_true.inverse() * seq.pose(i), de = last_est.inverse() * r.pose;
-    const auto yaw = [](const odometry::Pose& p) { return std::atan2(p(1, 0), p(0, 0)) * 57.29577951308232; };
+    const Eigen::Vector3d err = seq.pose(i).linear().transpose() * (r.pose.translation() - seq.pose(i).translation());
     std::printf("scan %2zu  true %6.3f %6.3f yaw %7.3f | est %6.3f %6.3f yaw %7.3f | it %3d conv %d pairs %5zu/%5zu "
-                "sigma %.3f | pos err %.3f\n",
+                "sigma %.3f | err along %6.3f across %6.3f z %6.3f yaw %6.3f pitch %6.3f | dz %6.3f/%6.3f\n",
                 i, dt.translation().x(), dt.translation().y(), yaw(dt), de.translation().x(), de.translation().y(),
                 yaw(de), r.icp.iterations, int(r.icp.converged), r.icp.correspondences, r.source_points, r.sigma,
-                (seq.pose(i).translation() - r.pose.translation()).norm());
+                err.x(), err.y(), err.z(), yaw(seq.pose(i).inverse() * r.pose),
+                std::asin(-(seq.pose(i).inverse() * r.pose)(2, 0)) * 57.29577951308232, de.translation().z(),
+                dt.translation().z());
     last_true = seq.pose(i);
     last_est = r.pose;
   }
@@ -151,9 +167,10 @@ int seq_trace(const std::string& root, const std::string& day) {
 }
 
 int sim_days(const std::string& root, const std::vector<std::string>& days) {
-  odometry::RegistrationMap map(pipeline::DayOdometryConfig{}.odometry.voxel_size);
-  const data::ClassMap cm = data::default_semantickitti_class_map();
   pipeline::DayOdometryConfig cfg;
+  cfg.odometry = config_from_env();
+  odometry::RegistrationMap map(cfg.odometry.voxel_size, cfg.odometry.max_points_per_voxel);
+  const data::ClassMap cm = data::default_semantickitti_class_map();
   odometry::Pose gauge = odometry::Pose::Identity();  // true world <- estimated world (fixed by day one)
   odometry::Pose first_alignment = odometry::Pose::Identity();
   for (size_t d = 0; d < days.size(); ++d) {
@@ -170,10 +187,12 @@ int sim_days(const std::string& root, const std::vector<std::string>& days) {
     const odometry::Pose day_error = first_alignment.inverse() * aligned.alignment;
     std::printf("{\"bench\": \"sim_days\", \"day\": \"%s\", \"scans\": %zu, \"path_m\": %.1f, \"ate_rms_m\": %.3f, "
                 "\"world_ate_rms_m\": %.3f, \"world_ate_max_m\": %.3f, \"alignment_error_m\": %.3f, "
-                "\"alignment_error_deg\": %.3f, \"first_scan_inliers\": %.2f, \"ms_per_scan\": %.1f}\n",
+                "\"alignment_error_deg\": %.3f, \"world_offset_m\": %.3f, \"world_offset_deg\": %.3f, "
+                "\"first_scan_inliers\": %.2f, \"ms_per_scan\": %.1f}\n",
                 days[d].c_str(), seq.size(), odometry::path_length(truth), aligned.rms, raw.rms, raw.max,
                 day_error.translation().norm(), odometry::rotation_angle(day_error) * 180.0 / 3.14159265358979,
-                est.first_scan_inliers, est.mean_ms);
+                aligned.alignment.translation().norm(),
+                odometry::rotation_angle(aligned.alignment) * 180.0 / 3.14159265358979, est.first_scan_inliers, est.mean_ms);
     std::fflush(stdout);
   }
   return 0;

@@ -19,7 +19,7 @@ struct ExperimentOptions {
   int days = 14, scans_per_day = 0, azimuth_steps = 0, fusion_epochs = -1, detector_epochs = -1,
       finetune_epochs = -1, per_class = -1;
   size_t test_stride = 1;
-  bool progress = true;
+  bool progress = true, estimate_poses = false;
 };
 
 void run(const ExperimentOptions& o) {
@@ -51,6 +51,7 @@ void run(const ExperimentOptions& o) {
   if (o.fusion_epochs > 0) c.fusion.epochs = o.fusion_epochs;
   if (o.detector_epochs > 0) c.pretrain.epochs = o.detector_epochs;
   if (o.finetune_epochs > 0) c.finetune.epochs = o.finetune_epochs;
+  c.estimate_poses = o.estimate_poses;
   c.progress = o.progress;
   const std::vector<pipeline::StageTime> times = pipeline::run_experiment(c);
   double total = 0;
@@ -100,6 +101,9 @@ void add_experiment(CLI::App& app) {
   cmd->add_option("--per-class", o->per_class, "Simulated pretraining clusters per class (default: the preset's)");
   cmd->add_option("--test-stride", o->test_stride, "Map every k-th test scan")->capture_default_str()
       ->check(CLI::PositiveNumber);
+  cmd->add_flag("--estimate-poses", o->estimate_poses,
+                "Withhold the poses: estimate every day's by lidar odometry (OUT/data_estimated) and train the\n"
+                "Nap-LSTM and map the test days on them; the ground truth stays on the dataset's poses");
   cmd->add_flag("!--quiet", o->progress, "No progress bars");
   cmd->callback([o] { run(*o); });
 }

@@ -47,10 +47,13 @@ const FrameResult& LidarOdometry::register_frame(std::span<const Eigen::Vector3d
   Pose guess = prediction;  // where ICP started from
   if (have_map) {
     const IcpSettings icp{3.0 * last_.sigma, last_.sigma / 3.0, config_.max_iterations, config_.convergence};
+    IcpSettings coarse = icp;  // point to point, when the refinement finishes it
+    if (config_.plane_refinement) coarse.convergence = config_.coarse_convergence;
     normals_.clear();
     if (!poses_.empty() && poses_.size() <= static_cast<size_t>(config_.plane_warmup_scans))
       estimate_normals(frame_, source_, 1.5 * config_.voxel_size, normals_);
-    last_.icp = align_points_to_map(source_, std::span(maps, num_maps), prediction, icp, icp_buffer_, normals_);
+    last_.icp = align_points_to_map(source_, std::span(maps, num_maps), prediction,
+                                    normals_.empty() ? coarse : icp, icp_buffer_, normals_);
     // A warm-up that wanders along a direction its planes leave free: point to point from where it got.
     if (!normals_.empty() && !last_.icp.converged)
       last_.icp = align_points_to_map(source_, std::span(maps, num_maps), last_.icp.pose, icp, icp_buffer_);
@@ -61,13 +64,15 @@ const FrameResult& LidarOdometry::register_frame(std::span<const Eigen::Vector3d
       const YawGuess g = search_yaw(source_, std::span(maps, num_maps), prediction, config_.yaw_search_deg * kDeg,
                                     config_.yaw_step_deg * kDeg, config_.voxel_size);
       if (g.yaw != 0) {
-        const IcpResult r = align_points_to_map(source_, std::span(maps, num_maps), g.pose, icp, icp_buffer_);
+        const IcpResult r = align_points_to_map(source_, std::span(maps, num_maps), g.pose, coarse, icp_buffer_);
         if (r.converged && r.correspondences > last_.icp.correspondences) {
           last_.icp = r;
           guess = g.pose;
         }
       }
     }
+    if (config_.plane_refinement && normals_.empty() && last_.icp.converged)
+      refine_point_to_plane(std::span(maps, num_maps), icp);
     last_.pose = last_.icp.pose;
   } else {
     last_.pose = prediction;
@@ -81,6 +86,18 @@ const FrameResult& LidarOdometry::register_frame(std::span<const Eigen::Vector3d
   last_delta_ = poses_.empty() ? Pose::Identity() : orthonormalized(last_pose.inverse() * last_.pose);
   poses_.push_back(last_.pose);
   return last_;
+}
+
+void LidarOdometry::refine_point_to_plane(std::span<const VoxelHashMap* const> maps, const IcpSettings& icp) {
+  estimate_normals(frame_, source_, 1.5 * config_.voxel_size, normals_);
+  IcpSettings fine = icp;
+  fine.max_iterations = config_.refinement_iterations;
+  const IcpResult r = align_points_to_map(source_, maps, last_.icp.pose, fine, icp_buffer_, normals_);
+  const bool cycle = r.iterations == fine.max_iterations && r.last_step < config_.limit_cycle_step;
+  if (!r.converged && !cycle) return;
+  last_.icp.pose = r.pose;
+  last_.icp.iterations += r.iterations;
+  last_.refined = true;
 }
 
 Fit scan_fit(std::span<const Eigen::Vector3d> points, const Pose& pose, const VoxelHashMap& map,

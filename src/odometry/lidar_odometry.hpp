@@ -28,6 +28,23 @@ struct OdometryConfig {
   // Registration
   int max_iterations = 500;
   double convergence = 1e-4;
+  // Point-to-plane refinement (ours, not KISS-ICP's): every scan's
+  // point-to-point result, stopped at |dx| < coarse_convergence, is refined
+  // point to plane (normals from the scan within 1.5 voxels; points without
+  // one take no part) to `convergence`. Point to point pairs the rings the
+  // ground's scan lines draw around the sensor with the rings of earlier
+  // scans; their residuals lie in the ground plane, 1.5 m below the sensor,
+  // and tilt it: on the sparse simulated scans (one per 3.2 m) the pitch
+  // drifted 3 degrees along an 86 m aisle (z 3 m off). Point to plane the
+  // ground only holds z, roll and pitch, where it is right. The refinement
+  // often ends in a cycle between two pairings a few millimetres apart: after
+  // refinement_iterations with its last step under limit_cycle_step it counts
+  // as converged. A refinement that does not converge keeps the
+  // point-to-point result.
+  bool plane_refinement = true;
+  double coarse_convergence = 1e-2;
+  int refinement_iterations = 100;
+  double limit_cycle_step = 1e-2;
   // Deskew when the scan carries per-point times
   bool deskew = true;
   // Warm-up (ours, not KISS-ICP's): the first scans after the first are
@@ -53,6 +70,7 @@ struct FrameResult {
   IcpResult icp;                 // iterations 0 for a first scan without a map
   size_t source_points = 0;      // after downsampling
   double sigma = 0;              // the adaptive threshold used
+  bool refined = false;          // the point-to-plane refinement was taken
 };
 
 class LidarOdometry {
@@ -69,6 +87,9 @@ class LidarOdometry {
   const OdometryConfig& config() const { return config_; }
 
  private:
+  // The point-to-plane refinement of last_.icp (OdometryConfig::plane_refinement).
+  void refine_point_to_plane(std::span<const VoxelHashMap* const> maps, const IcpSettings& icp);
+
   OdometryConfig config_;
   VoxelHashMap map_;
   const VoxelHashMap* prior_;

@@ -98,6 +98,7 @@ IcpResult align_points_to_map(std::span<const Eigen::Vector3d> source, std::span
     // A step no scan can take between two iterations: a degenerate system, not a motion.
     if (!dx.allFinite() || dx.head<3>().norm() > 2.0 * settings.max_correspondence + 1.0 || dx.tail<3>().norm() > 1.0)
       break;
+    result.last_step = dx.norm();
     const Pose step = se3_exp(dx);
     for (Eigen::Vector3d& p : buffer) p = step * p;
     for (Eigen::Vector3d& nrm : world_normals) nrm = step.linear() * nrm;

@@ -27,6 +27,7 @@ struct IcpResult {
   bool converged = false;
   size_t correspondences = 0;  // in the last iteration
   double rms = 0;              // RMS distance of those pairs, m
+  double last_step = 0;        // |dx| of the last step taken
 };
 
 // Source points in the sensor frame; the maps' points in the world frame.

@@ -3,6 +3,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 
 #include "core/timing.hpp"
 #include "odometry/preprocess.hpp"
@@ -40,6 +41,22 @@ std::vector<Eigen::Vector3d> scan_points(const data::Scan& scan) {
     if (p.allFinite()) out.push_back(p);
   }
   return out;
+}
+
+bool reanchor_on_first_scan(std::span<const Eigen::Vector3d> first, const odometry::VoxelHashMap& rest,
+                             const DayOdometryConfig& config, std::vector<data::Pose>& poses) {
+  if (poses.size() < 2 || rest.empty()) return false;
+  odometry::LidarOdometry again(config.odometry, poses.front(), &rest);
+  const odometry::FrameResult& r = again.register_frame(first);
+  if (!r.icp.converged) return false;
+  std::vector<Eigen::Vector3d> cropped, frame;
+  odometry::crop_range(first, config.odometry.min_range, config.odometry.max_range, cropped);
+  odometry::voxel_downsample(cropped, 0.5 * config.odometry.voxel_size, frame);
+  if (odometry::scan_fit(frame, r.pose, rest, config.inlier_distance).inlier_fraction < config.min_inlier_fraction)
+    return false;
+  const data::Pose correction = odometry::orthonormalized(poses.front() * r.pose.inverse());
+  for (size_t i = 1; i < poses.size(); ++i) poses[i] = odometry::orthonormalized(correction * poses[i]);
+  return true;
 }
 
 DayOdometry estimate_day_poses(const data::SemanticKittiSequence& seq, const std::string& day,
@@ -84,6 +101,9 @@ DayOdometry estimate_day_poses(const data::SemanticKittiSequence& seq, const std
   // Track the day, the previous days' map beside the local one.
   odometry::LidarOdometry odom(oc, first, align ? &map->voxels() : nullptr);
   std::vector<std::vector<Eigen::Vector3d>> frames;  // for the map, afterwards
+  const bool reanchoring = !align && config.reanchor_first_scan;
+  const std::vector<Eigen::Vector3d> first_points = reanchoring ? points : std::vector<Eigen::Vector3d>{};
+  odometry::VoxelHashMap rest(oc.voxel_size, std::numeric_limits<double>::max(), oc.max_points_per_voxel);
   double ms = 0;
   for (size_t i = 0; i < n; ++i) {
     if (i > 0) points = scan_points(seq.scan(i));
@@ -98,12 +118,18 @@ DayOdometry estimate_day_poses(const data::SemanticKittiSequence& seq, const std
                                                : std::string("the registration did not converge in ") +
                                                      std::to_string(oc.max_iterations) + " iterations"));
     out.poses.push_back(r.pose);
+    if (reanchoring && i > 0) {
+      odometry::crop_range(points, oc.min_range, oc.max_range, cropped);
+      odometry::voxel_downsample(cropped, 0.5 * oc.voxel_size, frame);
+      rest.update(frame, r.pose);
+    }
     if (map) {
       frames.emplace_back();
       odometry::voxel_downsample(points, 0.5 * oc.voxel_size, frames.back());
     }
     if (progress) progress(i + 1, n);
   }
+  if (reanchoring) out.reanchored = reanchor_on_first_scan(first_points, rest, config, out.poses);
   out.mean_ms = ms / static_cast<double>(n);
   if (map) {
     map->begin_day(day, out.poses.front());

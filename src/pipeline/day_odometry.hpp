@@ -6,6 +6,7 @@
 // align, or where tracking fails, is refused with a DayAlignmentError: a
 // misaligned day is never mapped.
 #include <functional>
+#include <span>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -35,11 +36,19 @@ struct DayOdometryConfig {
   double inlier_distance = 0.5;  // m
   // Tracking: at least this fraction of each scan's points find a map point.
   double min_correspondence_fraction = 0.3;
+  // A day that defines the world frame (no map before it): its first scan is
+  // registered once more at the end, to the map of the rest of the day, and
+  // the day's poses are turned so that it stays at `start`. While the map is
+  // one or two scans, their registration is the weakest of the day, and a
+  // tilt of a few tenths of a degree there turns the whole day about its
+  // start (0.19 deg, 0.16 m RMS on a simulated day).
+  bool reanchor_first_scan = true;
 };
 
 struct DayOdometry {
   std::vector<data::Pose> poses;  // sensor -> world, one per scan
   bool aligned = false;           // registered to previous days (else the day's first scan is the world frame)
+  bool reanchored = false;        // DayOdometryConfig::reanchor_first_scan was applied
   double first_scan_inliers = 0;  // fraction, when aligned
   double first_scan_rms = 0;      // m, when aligned
   double mean_ms = 0;             // odometry per scan
@@ -47,6 +56,14 @@ struct DayOdometry {
 
 // One scan's points as doubles (finite ones).
 std::vector<Eigen::Vector3d> scan_points(const data::Scan& scan);
+
+// DayOdometryConfig::reanchor_first_scan: `first` (the day's first scan,
+// sensor frame) registered from poses[0] to `rest`, the map of the other
+// scans at their poses, and poses[1..] turned so that the registered pose
+// becomes poses[0]. False, and the poses untouched, when that registration
+// does not converge or fits under min_inlier_fraction.
+bool reanchor_on_first_scan(std::span<const Eigen::Vector3d> first, const odometry::VoxelHashMap& rest,
+                            const DayOdometryConfig& config, std::vector<data::Pose>& poses);
 
 // The day's poses. `map`: the previous days (may be empty: the day's first
 // scan is then the world frame, at `start`); when given, the day is added to

@@ -16,6 +16,22 @@ namespace roctomap::pipeline {
 namespace fs = std::filesystem;
 using nlohmann::json;
 
+namespace {
+
+// The dataset the fusion's training and the test maps read, and its
+// fingerprint: the data itself, or with estimate_poses the same scans on
+// estimated poses (every available day, so that all share one world frame).
+std::pair<std::string, json> estimated_poses(const ExperimentConfig& c, const std::string& root, const json& data_fp,
+                                             const std::vector<std::string>& days, std::vector<StageTime>& times) {
+  if (!c.estimate_poses) return {root, data_fp};
+  const std::string dir = (fs::path(c.out_dir) / "data_estimated").string();
+  const json fp = {{"data", data_fp}, {"days", days}, {"odometry", "plane refinement, re-anchored first day"}};
+  times.push_back(run_stage("estimate poses", dir, fp, [&](bool) { return estimated_poses_stage(root, days, dir); }));
+  return {dir, fp};
+}
+
+}  // namespace
+
 std::vector<StageTime> run_experiment(const ExperimentConfig& c) {
   std::vector<StageTime> times;
   fs::create_directories(c.out_dir);
@@ -40,6 +56,8 @@ std::vector<StageTime> run_experiment(const ExperimentConfig& c) {
   const std::vector<std::string> available = data::list_sequences(root);
   const std::vector<std::string> train_days = data::parse_day_list(c.train_days, available);
   const std::vector<std::string> test_days = data::parse_day_list(c.test_days, available);
+  // 1b. Poses withheld: the fusion's training and the test maps on estimated poses.
+  const auto [map_root, map_fp] = estimated_poses(c, root, data_fp, available, times);
 
   // 2. Detector pretraining (KITTI or simulated objects)
   const std::string pre_dir = sub("detector_pretrain");
@@ -69,11 +87,11 @@ std::vector<StageTime> run_experiment(const ExperimentConfig& c) {
 
   // 5. Nap-LSTM training on the training days
   const std::string fusion_dir = sub("fusion");
-  const json fusion_in = {{"detector", core::file_fingerprint(det_weights)}, {"data", data_fp}, {"days", train_days},
+  const json fusion_in = {{"detector", core::file_fingerprint(det_weights)}, {"data", map_fp}, {"days", train_days},
                           {"groundtruth", gt_in}, {"settings", experiment_settings_json(c)["fusion"]},
                           {"background_fraction", c.background_fraction}, {"seed", c.seed}};
   times.push_back(run_stage("train fusion", fusion_dir, fusion_in, [&](bool resume) {
-    return train_fusion_stage(c, root, det_weights, gt_dir, fusion_dir, resume);
+    return train_fusion_stage(c, map_root, det_weights, gt_dir, fusion_dir, resume);
   }));
   const std::string fusion_weights = (fs::path(fusion_dir) / "fusion.h5").string();
 
@@ -81,10 +99,10 @@ std::vector<StageTime> run_experiment(const ExperimentConfig& c) {
   const std::string maps_dir = sub("maps");
   const json map_in = {{"detector", core::file_fingerprint(det_weights)},
                        {"fusion", core::file_fingerprint(fusion_weights)},
-                       {"data", data_fp}, {"days", test_days}, {"stride", c.test_scan_stride}, {"mntd", c.mntd},
+                       {"data", map_fp}, {"days", test_days}, {"stride", c.test_scan_stride}, {"mntd", c.mntd},
                        {"sweep", c.mntd_sweep}, {"state_precision", c.state_precision}};
   times.push_back(run_stage("map test days", maps_dir, map_in, [&](bool) {
-    return map_test_days_stage(c, root, test_days, det_weights, fusion_weights, maps_dir, resolution);
+    return map_test_days_stage(c, map_root, test_days, det_weights, fusion_weights, maps_dir, resolution);
   }));
 
   // 7. Evaluation and report (always run)

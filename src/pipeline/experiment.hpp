@@ -14,6 +14,7 @@
 // setting reruns exactly the stages that depend on it.
 //
 //   OUT/data/                 the simulated dataset (unless --data)
+//   OUT/data_estimated/       with --estimate-poses: the dataset on estimated poses
 //   OUT/detector_pretrain/    detector.h5, metrics.csv, loss.png, accuracy.png, summary.json
 //   OUT/detector/             the fine-tuned detector (the same files)
 //   OUT/fusion/               fusion.h5, observations.h5 (cache), curves, summary.json
@@ -61,6 +62,10 @@ struct ExperimentConfig {
   std::string state_precision = mapping::state_precision_name(mapping::SemanticMapConfig{}.state_precision);
   std::vector<std::string> mntd_sweep{"1f", "10f", "100f", "200f", "500f", "1000f", "1d"};
   size_t test_scan_stride = 1;
+  // The poses withheld: every day's poses estimated by lidar odometry into
+  // OUT/data_estimated (scans linked), which the Nap-LSTM's training and the
+  // test maps read; the detector and the ground truth stay on the dataset.
+  bool estimate_poses = false;
   bool progress = true;
 };
 

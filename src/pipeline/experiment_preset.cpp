@@ -67,7 +67,8 @@ json experiment_settings_json(const ExperimentConfig& c) {
           {"mntd", c.mntd},
           {"state_precision", c.state_precision},
           {"mntd_sweep", c.mntd_sweep},
-          {"test_scan_stride", c.test_scan_stride}};
+          {"test_scan_stride", c.test_scan_stride},
+          {"estimate_poses", c.estimate_poses}};
 }
 
 }  // namespace roctomap::pipeline

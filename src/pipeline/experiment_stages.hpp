@@ -23,6 +23,15 @@ sim::SimConfig experiment_sim_config(const ExperimentConfig& c);
 nlohmann::json pretrain_detector_stage(const ExperimentConfig& c, const std::string& dir, bool resume);
 nlohmann::json finetune_detector_stage(const ExperimentConfig& c, const std::string& root,
                                        const std::string& pretrained, const std::string& dir, bool resume);
+// The dataset with its poses withheld (ExperimentConfig::estimate_poses):
+// DIR/sequences/SS for each of `days` in order, scans and labels linked to
+// ROOT's, calib.txt, times.txt and day.yaml copied, and poses.txt estimated
+// by lidar odometry, every day aligned to the days before it
+// (pipeline/day_odometry.hpp); day one starts at its true first pose, which
+// fixes the world frame to the ground truth's. Returns each day's ATE against
+// the withheld poses (experiment_poses.cpp).
+nlohmann::json estimated_poses_stage(const std::string& root, const std::vector<std::string>& days,
+                                     const std::string& dir);
 // DIR/SS.ply for every day.
 nlohmann::json ground_truth_stage(const std::string& root, const std::vector<std::string>& days,
                                   const std::string& dir, double resolution);

@@ -21,6 +21,7 @@
 #include "odometry/synthetic_scene.hpp"
 #include "pipeline/day_odometry.hpp"
 #include "pipeline/day_poses.hpp"
+#include "pipeline/experiment_stages.hpp"
 #include "pipeline/registration_map_file.hpp"
 
 namespace roctomap::pipeline {
@@ -56,11 +57,10 @@ Cell cell_of(const Eigen::Vector3d& p, double res) {
           static_cast<int>(std::floor(p.z() / res))};
 }
 
-// DISABLED: the acceptance test of issue 16 item 7, failing today: ATE
-// 0.17 and 0.20 m (0.10 asked), 48 % of car points in the same cell (85 %
-// asked); see docs/DESIGN.md "Lidar odometry", known gaps. Run it with
-// --gtest_also_run_disabled_tests while fixing that.
-TEST_F(DayAlignment, DISABLED_ParkedCarsLandInTheSameCellsOnEveryDay) {
+// The acceptance test of issue 16 item 7: ATE at most 0.10 m in the world
+// frame (no alignment beyond the gauge of day 1's first pose) and 85 % of car
+// points in the same 0.4 m cell (93 and 95 % measured).
+TEST_F(DayAlignment, ParkedCarsLandInTheSameCellsOnEveryDay) {
   simulate(2);
   const DayPoses est = prepare_day_poses(path("withheld"), {"01", "02"}, path("out"), cm_, std::nullopt, 1,
                                          DayOdometryConfig{}, false);
@@ -97,6 +97,27 @@ TEST_F(DayAlignment, DISABLED_ParkedCarsLandInTheSameCellsOnEveryDay) {
   const DayPoses again = prepare_day_poses(path("withheld"), {"01", "02"}, path("out"), cm_, std::nullopt, 1,
                                            DayOdometryConfig{}, false);
   EXPECT_EQ(fs::last_write_time(again.pose_files.at("02")), before);
+}
+
+TEST_F(DayAlignment, TheExperimentsEstimatedDatasetLinksTheScansAndHoldsPosesNearTheTruth) {
+  simulate(1);
+  const nlohmann::json out = estimated_poses_stage(path("truth"), {"01"}, path("est"));
+  const fs::path seq = fs::path(path("est")) / "sequences" / "01";
+  EXPECT_TRUE(fs::is_symlink(seq / "velodyne"));
+  EXPECT_TRUE(fs::is_symlink(seq / "labels"));
+  const auto truth = data::SemanticKittiSequence::open(path("truth"), "01", cm_);
+  const auto est = data::SemanticKittiSequence::open(path("est"), "01", cm_);
+  ASSERT_EQ(est.size(), truth.size());
+  EXPECT_EQ(est.scan(3).label, truth.scan(3).label);
+  EXPECT_LT((est.pose(0).matrix() - truth.pose(0).matrix()).norm(), 1e-12);  // the gauge
+  double worst = 0;
+  for (size_t i = 0; i < est.size(); ++i)
+    worst = std::max(worst, (est.pose(i).translation() - truth.pose(i).translation()).norm());
+  EXPECT_LT(worst, 0.2);
+  EXPECT_LT(out["01"]["ate_m"].get<double>(), 0.10);
+  // Rerun into the same folder: the links are replaced, not followed.
+  estimated_poses_stage(path("truth"), {"01"}, path("est"));
+  EXPECT_TRUE(fs::exists(fs::path(path("truth")) / "sequences" / "01" / "velodyne" / "000000.bin"));
 }
 
 TEST_F(DayAlignment, ADayThatDoesNotOverlapTheMapIsRefused) {
