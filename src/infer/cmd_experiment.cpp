@@ -102,8 +102,8 @@ void add_experiment(CLI::App& app) {
   cmd->add_option("--test-stride", o->test_stride, "Map every k-th test scan")->capture_default_str()
       ->check(CLI::PositiveNumber);
   cmd->add_flag("--estimate-poses", o->estimate_poses,
-                "Withhold the poses: estimate every day's by lidar odometry (OUT/data_estimated) and train the\n"
-                "Nap-LSTM and map the test days on them; the ground truth stays on the dataset's poses");
+                "Withhold the poses: estimate every day's by lidar odometry (OUT/data_estimated) and map the\n"
+                "test days on them; the detector, the Nap-LSTM and the ground truth stay on the dataset's poses");
   cmd->add_flag("!--quiet", o->progress, "No progress bars");
   cmd->callback([o] { run(*o); });
 }

@@ -5,6 +5,7 @@
 #include <stdexcept>
 
 #include "odometry/normals.hpp"
+#include "odometry/parallel.hpp"
 #include "odometry/preprocess.hpp"
 #include "odometry/yaw_search.hpp"
 
@@ -107,7 +108,7 @@ Fit scan_fit(std::span<const Eigen::Vector3d> points, const Pose& pose, const Vo
   size_t inliers = 0;
   double sq = 0;
   const auto n = static_cast<int64_t>(points.size());
-#pragma omp parallel for reduction(+ : inliers, sq) schedule(static)
+#pragma omp parallel for reduction(+ : inliers, sq) schedule(static) if (n >= kParallelMinPoints)
   for (int64_t i = 0; i < n; ++i) {
     const Neighbor q = map.closest_neighbor(pose * points[static_cast<size_t>(i)]);
     if (q.distance <= inlier_distance) {

@@ -3,6 +3,7 @@
 #include <Eigen/Eigenvalues>
 #include <unordered_map>
 
+#include "odometry/parallel.hpp"
 #include "odometry/voxel_hash_map.hpp"
 
 namespace roctomap::odometry {
@@ -16,7 +17,7 @@ void estimate_normals(std::span<const Eigen::Vector3d> cloud, std::span<const Ei
   const double r2 = radius * radius;
   const auto n = static_cast<int64_t>(queries.size());
   // Parallel: one normal per query, written to its own slot.
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if (n >= kParallelMinPoints)
   for (int64_t q = 0; q < n; ++q) {
     const Eigen::Vector3d& x = queries[static_cast<size_t>(q)];
     const Voxel c = voxel_of(x, radius);

@@ -5,6 +5,8 @@
 #include <cmath>
 #include <limits>
 
+#include "odometry/parallel.hpp"
+
 namespace roctomap::odometry {
 namespace {
 
@@ -27,7 +29,7 @@ NormalEquations build_system(std::span<const Eigen::Vector3d> source, std::span<
   NormalEquations total;
   const auto n = static_cast<int64_t>(source.size());
   // Parallel: correspondences and per-thread sums, added in thread order.
-#pragma omp parallel
+#pragma omp parallel if (n >= kParallelMinPoints)
   {
     NormalEquations local;
 #pragma omp for schedule(static) nowait

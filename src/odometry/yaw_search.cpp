@@ -2,6 +2,7 @@
 
 #include <cmath>
 
+#include "odometry/parallel.hpp"
 #include "odometry/registration.hpp"
 
 namespace roctomap::odometry {
@@ -22,7 +23,7 @@ YawGuess search_yaw(std::span<const Eigen::Vector3d> source, std::span<const Vox
     guess.linear() = prediction.linear() * Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix();
     int64_t inliers = 0;
     // Parallel: one nearest-neighbour query per point.
-#pragma omp parallel for reduction(+ : inliers) schedule(static)
+#pragma omp parallel for reduction(+ : inliers) schedule(static) if (n >= kParallelMinPoints)
     for (int64_t i = 0; i < n; ++i)
       inliers += closest_in(maps, guess * source[static_cast<size_t>(i)]).distance <= inlier_distance;
     const double f = static_cast<double>(inliers) / static_cast<double>(n);

@@ -18,7 +18,7 @@ using nlohmann::json;
 
 namespace {
 
-// The dataset the fusion's training and the test maps read, and its
+// The dataset the test maps read, and its
 // fingerprint: the data itself, or with estimate_poses the same scans on
 // estimated poses (every available day, so that all share one world frame).
 std::pair<std::string, json> estimated_poses(const ExperimentConfig& c, const std::string& root, const json& data_fp,
@@ -56,7 +56,7 @@ std::vector<StageTime> run_experiment(const ExperimentConfig& c) {
   const std::vector<std::string> available = data::list_sequences(root);
   const std::vector<std::string> train_days = data::parse_day_list(c.train_days, available);
   const std::vector<std::string> test_days = data::parse_day_list(c.test_days, available);
-  // 1b. Poses withheld: the fusion's training and the test maps on estimated poses.
+  // 1b. Poses withheld: the test days mapped on estimated poses.
   const auto [map_root, map_fp] = estimated_poses(c, root, data_fp, available, times);
 
   // 2. Detector pretraining (KITTI or simulated objects)
@@ -87,11 +87,11 @@ std::vector<StageTime> run_experiment(const ExperimentConfig& c) {
 
   // 5. Nap-LSTM training on the training days
   const std::string fusion_dir = sub("fusion");
-  const json fusion_in = {{"detector", core::file_fingerprint(det_weights)}, {"data", map_fp}, {"days", train_days},
+  const json fusion_in = {{"detector", core::file_fingerprint(det_weights)}, {"data", data_fp}, {"days", train_days},
                           {"groundtruth", gt_in}, {"settings", experiment_settings_json(c)["fusion"]},
                           {"background_fraction", c.background_fraction}, {"seed", c.seed}};
   times.push_back(run_stage("train fusion", fusion_dir, fusion_in, [&](bool resume) {
-    return train_fusion_stage(c, map_root, det_weights, gt_dir, fusion_dir, resume);
+    return train_fusion_stage(c, root, det_weights, gt_dir, fusion_dir, resume);
   }));
   const std::string fusion_weights = (fs::path(fusion_dir) / "fusion.h5").string();
 

@@ -62,9 +62,11 @@ struct ExperimentConfig {
   std::string state_precision = mapping::state_precision_name(mapping::SemanticMapConfig{}.state_precision);
   std::vector<std::string> mntd_sweep{"1f", "10f", "100f", "200f", "500f", "1000f", "1d"};
   size_t test_scan_stride = 1;
-  // The poses withheld: every day's poses estimated by lidar odometry into
-  // OUT/data_estimated (scans linked), which the Nap-LSTM's training and the
-  // test maps read; the detector and the ground truth stay on the dataset.
+  // The poses withheld where the robot runs: every day's poses estimated by
+  // lidar odometry into OUT/data_estimated (scans linked), on which the test
+  // days are mapped. The detector, the Nap-LSTM (trained against the ground
+  // truth, itself made from the dataset's poses) and the ground truth stay on
+  // the dataset, so a run beside one on true poses differs in the poses only.
   bool estimate_poses = false;
   bool progress = true;
 };
