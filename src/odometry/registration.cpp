@@ -5,6 +5,8 @@
 #include <cmath>
 #include <limits>
 
+#include "odometry/parallel.hpp"
+
 namespace roctomap::odometry {
 namespace {
 
@@ -27,7 +29,7 @@ NormalEquations build_system(std::span<const Eigen::Vector3d> source, std::span<
   NormalEquations total;
   const auto n = static_cast<int64_t>(source.size());
   // Parallel: correspondences and per-thread sums, added in thread order.
-#pragma omp parallel
+#pragma omp parallel if (n >= kParallelMinPoints)
   {
     NormalEquations local;
 #pragma omp for schedule(static) nowait
@@ -98,6 +100,7 @@ IcpResult align_points_to_map(std::span<const Eigen::Vector3d> source, std::span
     // A step no scan can take between two iterations: a degenerate system, not a motion.
     if (!dx.allFinite() || dx.head<3>().norm() > 2.0 * settings.max_correspondence + 1.0 || dx.tail<3>().norm() > 1.0)
       break;
+    result.last_step = dx.norm();
     const Pose step = se3_exp(dx);
     for (Eigen::Vector3d& p : buffer) p = step * p;
     for (Eigen::Vector3d& nrm : world_normals) nrm = step.linear() * nrm;
