@@ -15,7 +15,8 @@
 //                        sequences with the small preset's lengths (or those of
 //                        --observations FILE); --sequences-out FILE writes them
 //                        and the batch plan for torch_bench.py; --pool P the
-//                        length-bucketing pool (0: none)
+//                        length-bucketing pool (0: none); --padded the padded
+//                        segments instead of the packed ones
 //
 // Each run is timed on its own; the median of the timed runs is reported. The
 // peak RSS (getrusage) is the whole process's, so one row per process.
@@ -142,7 +143,7 @@ double sgemm_gflops() {
   std::fprintf(stderr,
                "bench_engine: %s\n"
                "usage: bench_engine --row NAME --threads T [--warmup W] [--reps R]\n"
-               "       [--observations FILE] [--sequences-out FILE] [--pool P]  (fusion_train_epoch)\n"
+               "       [--observations FILE] [--sequences-out FILE] [--pool P] [--padded]  (fusion_train_epoch)\n"
                "rows: sgemm_1024 pointnet_train_step pointnet_infer_scan lstm_train_step lstm_infer_cells\n"
                "      fusion_train_epoch\n",
                msg);
@@ -155,6 +156,7 @@ int main(int argc, char** argv) {
   roctomap::core::set_adaptive_threads(false);  // rows run at the thread count they name
   std::string row;
   int threads = 0, warmup = -1, reps = -1, pool = -1;
+  bool padded = false;
   std::string observations, sequences_out;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
@@ -169,6 +171,7 @@ int main(int argc, char** argv) {
     else if (a == "--observations") observations = value();
     else if (a == "--sequences-out") sequences_out = value();
     else if (a == "--pool") pool = std::stoi(value());
+    else if (a == "--padded") padded = true;
     else if (a == "-h" || a == "--help") usage("help");
     else usage(("unknown argument " + a).c_str());
   }
@@ -266,7 +269,7 @@ int main(int argc, char** argv) {
     w.warmup = 1;
     w.reps = 3;
   } else if (row == "fusion_train_epoch") {
-    fusion_row = fusion_bench::make_row(observations, sequences_out, pool);
+    fusion_row = fusion_bench::make_row(observations, sequences_out, pool, !padded);
     std::fprintf(stderr, "%s\n", fusion_bench::describe(*fusion_row).c_str());
     w.run = [&] { fusion_bench::run_epoch(*fusion_row); };
     w.warmup = 1;

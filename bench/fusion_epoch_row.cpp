@@ -104,7 +104,7 @@ void write_sequences(const std::string& path, const Row& r) {
 }  // namespace
 
 std::unique_ptr<Row, RowDeleter> make_row(const std::string& observations, const std::string& sequences_out,
-                                          int pool) {
+                                          int pool, bool packed) {
   std::unique_ptr<Row, RowDeleter> r(new Row);
   nn::Rng rng(2024);
   r->model = std::make_unique<nn::FusionLstm>(r->store);
@@ -120,6 +120,7 @@ std::unique_ptr<Row, RowDeleter> make_row(const std::string& observations, const
   r->cfg.segment = kSegment;
   r->cfg.clip_grad_norm = kClip;
   r->cfg.progress = false;
+  r->cfg.packed = packed;
   r->cfg.bucket_pool = pool >= 0 ? pool : 64;  // the row is the bucketed plan unless --pool says otherwise
   r->batches = roctomap::plan_fusion_batches(r->set, roctomap::batch_plan(r->cfg), 0);
   r->adam = std::make_unique<nn::Adam>(r->store, nn::AdamOptions{.lr = r->cfg.lr});
@@ -132,12 +133,13 @@ int64_t run_epoch(Row& r) {
 }
 
 std::string describe(const Row& r) {
-  int64_t observed = 0, padded = 0, segments = 0;
+  int64_t observed = 0, padded = 0, segments = 0, steps = 0;
   for (const FusionBatch& b : r.batches) {
     for (int64_t t0 = 0; t0 < b.steps(); t0 += r.cfg.segment) {
       padded += b.rows_at(t0) * (std::min(b.steps(), t0 + r.cfg.segment) - t0);
       ++segments;
     }
+    steps += b.steps();
     for (int64_t rem : b.remaining) observed += rem;
   }
   std::vector<int64_t> len(r.set.size());
@@ -154,10 +156,11 @@ std::string describe(const Row& r) {
   char line[1024];
   std::snprintf(line, sizeof line,
                 "fusion_train_epoch: %zu sequences, %ld observations (lengths: median %ld, p90 %ld, p99 %ld, "
-                "max %ld; shares%s), %zu batches, %ld segments, %ld steps trained of %ld run (%.1f%% padding)",
+                "max %ld; shares%s), %zu batches, %ld segments, %ld recurrent steps; %ld row-steps trained, "
+                "%s (padded segments would run %ld, %.1f%% padding)",
                 r.set.size(), static_cast<long>(r.set.observations()), q(0.5), q(0.9), q(0.99), q(1.0),
-                bands.c_str(), r.batches.size(), static_cast<long>(segments),
-                static_cast<long>(observed), static_cast<long>(padded),
+                bands.c_str(), r.batches.size(), static_cast<long>(segments), static_cast<long>(steps),
+                static_cast<long>(observed), r.cfg.packed ? "packed" : "padded", static_cast<long>(padded),
                 padded ? 100.0 * static_cast<double>(padded - observed) / static_cast<double>(padded) : 0.0);
   return line;
 }

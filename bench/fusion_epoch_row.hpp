@@ -22,9 +22,10 @@ struct RowDeleter {
 // Loads the sequences from an observation cache (observations != ""), or
 // generates kSequences synthetic ones with the small preset's lengths; writes
 // them and the epoch's batch plan to `sequences_out` when given. pool: the
-// batch plan's length-sorting pool (FusionTrainConfig::bucket_pool; < 0: its default).
+// batch plan's length-sorting pool (FusionTrainConfig::bucket_pool; < 0: its default);
+// packed: FusionTrainConfig::packed (false: the padded segments, for comparison).
 std::unique_ptr<Row, RowDeleter> make_row(const std::string& observations, const std::string& sequences_out,
-                                          int pool = -1);
+                                          int pool = -1, bool packed = true);
 // One training epoch; returns the observation steps trained.
 int64_t run_epoch(Row& row);
 // A line of facts about the set and the plan (for stderr).

@@ -36,7 +36,7 @@ OBJECT_MLP = [1024, 512, 256]
 LSTM_INPUT, LSTM_HIDDEN, LSTM_LAYERS = 256, 128, 2
 
 ROWS = ["sgemm_1024", "pointnet_train_step", "pointnet_infer_scan", "lstm_train_step",
-        "lstm_infer_cells", "fusion_train_epoch"]
+        "lstm_infer_cells", "fusion_train_epoch", "fusion_train_epoch_packed"]
 
 
 def read_sequences(path):
@@ -112,14 +112,18 @@ class FusionLstm(tnn.Module):
         self.decoder = tnn.Linear(LSTM_HIDDEN, CLASSES)
 
 
-def fusion_epoch(path):
+def fusion_epoch(path, packed):
     """One training epoch over the batches of the file: per batch, segments of
     `segment` steps on the rows still running (a prefix: rows longest first),
-    padded past a row's end (ignored targets), the state carried detached, one
-    Adam step per segment after clipping the gradient norm."""
+    padded past a row's end (ignored targets) or, with `packed`, as a
+    PackedSequence of the rows still running at each step (what ours runs;
+    pack_padded_sequence, the state after each row's last step carried), the
+    state carried detached, one Adam step per segment after clipping the
+    gradient norm."""
     features, targets, batches, segment, clip = read_sequences(path)
     net = FusionLstm()
     opt = torch.optim.Adam(net.parameters(), lr=0.001)
+    pack = tnn.utils.rnn.pack_padded_sequence
 
     def run():
         for first, remaining in batches:
@@ -136,8 +140,14 @@ def fusion_epoch(path):
                 y = torch.where(valid, targets[index], torch.full_like(index, -100))
                 if state is not None:
                     state = (state[0][:, :n].contiguous(), state[1][:, :n].contiguous())
-                out, (h, c) = net.lstm(x, state)
-                logits = net.decoder(out.reshape(-1, LSTM_HIDDEN))
+                if packed:
+                    lengths = (remaining_t[:n] - t0).clamp(max=t1 - t0)        # non-increasing
+                    out, (h, c) = net.lstm(pack(x, lengths), state)
+                    logits = net.decoder(out.data)
+                    y = pack(y, lengths).data
+                else:
+                    out, (h, c) = net.lstm(x, state)
+                    logits = net.decoder(out.reshape(-1, LSTM_HIDDEN))
                 loss = F.cross_entropy(logits, y.reshape(-1), ignore_index=-100)
                 loss.backward()
                 torch.nn.utils.clip_grad_norm_(net.parameters(), clip)
@@ -152,7 +162,11 @@ def setup(row, sequences=None):
     if row == "fusion_train_epoch":
         if not sequences:
             raise SystemExit("torch_bench.py: fusion_train_epoch needs --sequences FILE (bench_engine --sequences-out)")
-        return fusion_epoch(sequences), 0.0, 1, 3
+        return fusion_epoch(sequences, packed=False), 0.0, 1, 3
+    if row == "fusion_train_epoch_packed":
+        if not sequences:
+            raise SystemExit("torch_bench.py: fusion_train_epoch_packed needs --sequences FILE")
+        return fusion_epoch(sequences, packed=True), 0.0, 1, 3
 
     if row == "sgemm_1024":
         a, b = torch.randn(GEMM_N, GEMM_N), torch.randn(GEMM_N, GEMM_N)

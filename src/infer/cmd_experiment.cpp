@@ -17,9 +17,9 @@ struct ExperimentOptions {
   int mix_sim = -1;
   uint64_t seed = 1;
   int days = 14, scans_per_day = 0, azimuth_steps = 0, fusion_epochs = -1, detector_epochs = -1,
-      finetune_epochs = -1, per_class = -1;
+      finetune_epochs = -1, per_class = -1, bucket_pool = -1;
   size_t test_stride = 1;
-  bool progress = true;
+  bool progress = true, mntd_sweep = true;
 };
 
 void run(const ExperimentOptions& o) {
@@ -49,6 +49,8 @@ void run(const ExperimentOptions& o) {
   c.sim_azimuth_steps = o.azimuth_steps;
   c.test_scan_stride = o.test_stride;
   if (o.fusion_epochs > 0) c.fusion.epochs = o.fusion_epochs;
+  if (o.bucket_pool >= 0) c.fusion.bucket_pool = o.bucket_pool;
+  if (!o.mntd_sweep) c.mntd_sweep.clear();
   if (o.detector_epochs > 0) c.pretrain.epochs = o.detector_epochs;
   if (o.finetune_epochs > 0) c.finetune.epochs = o.finetune_epochs;
   c.progress = o.progress;
@@ -95,6 +97,10 @@ void add_experiment(CLI::App& app) {
   cmd->add_option("--scans-per-day", o->scans_per_day, "Simulated scans per day (0: the preset's)");
   cmd->add_option("--azimuth-steps", o->azimuth_steps, "Simulated azimuth steps per turn (0: the preset's)");
   cmd->add_option("--fusion-epochs", o->fusion_epochs, "Nap-LSTM epochs (default: the preset's)");
+  cmd->add_option("--bucket-pool", o->bucket_pool,
+                  "Nap-LSTM training batches: sort pools of this many batches by remaining length "
+                  "(0: plain shuffled batches; default: the preset's)");
+  cmd->add_flag("!--no-mntd-sweep", o->mntd_sweep, "Map the test days with the three methods only (no Fig. 7 sweep)");
   cmd->add_option("--detector-epochs", o->detector_epochs, "Detector pretraining epochs (default 20)");
   cmd->add_option("--finetune-epochs", o->finetune_epochs, "Detector fine-tuning epochs (default 10)");
   cmd->add_option("--per-class", o->per_class, "Simulated pretraining clusters per class (default: the preset's)");

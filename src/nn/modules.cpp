@@ -106,4 +106,20 @@ Var Lstm::operator()(const Binder& p, const Var& x, State& state, std::span<cons
   return h;
 }
 
+Var Lstm::packed(const Binder& p, const Var& x, std::span<const int64_t> batch_sizes, State& state,
+                 std::span<const uint8_t> reset) const {
+  if (static_cast<int64_t>(state.h.size()) != num_layers || static_cast<int64_t>(state.c.size()) != num_layers)
+    shape_error("Lstm", "state has " + std::to_string(state.h.size()) + " layers, the model " +
+                            std::to_string(num_layers));
+  Var h = x;
+  for (int64_t k = 0; k < num_layers; ++k) {
+    LstmSequence s = lstm_layer_packed(h, batch_sizes, LstmState{Var(state.h[k]), Var(state.c[k])}, p(w_ih[k]),
+                                       p(w_hh[k]), p(b_ih[k]), p(b_hh[k]), reset);
+    state.h[k] = s.h_last;
+    state.c[k] = s.c_last;
+    h = s.output;
+  }
+  return h;
+}
+
 }  // namespace roctomap::nn

@@ -67,6 +67,11 @@ struct Lstm {
   // lstm_layer: step [T*B] (0 = nap), reset [T*B] (1 = zero before the step).
   Var operator()(const Binder& p, const Var& x, State& state, std::span<const uint8_t> step = {},
                  std::span<const uint8_t> reset = {}) const;
+  // The same over a packed batch (lstm_layer_packed): x [P, In] -> top
+  // layer's h [P, H]; state [B, H] per layer, row b replaced by its state
+  // after its last step.
+  Var packed(const Binder& p, const Var& x, std::span<const int64_t> batch_sizes, State& state,
+             std::span<const uint8_t> reset = {}) const;
 };
 
 }  // namespace roctomap::nn

@@ -94,4 +94,19 @@ LstmSequence lstm_layer(const Var& x, const LstmState& s0, const Var& W_ih, cons
                         const Var& b_ih, const Var& b_hh, std::span<const uint8_t> step = {},
                         std::span<const uint8_t> reset = {});
 
+// --- ops_lstm_packed.cpp ---
+// lstm_layer over a packed batch (PyTorch's PackedSequence): step t runs the
+// first n_t = batch_sizes[t] rows of the batch (non-increasing in t), stored
+// one step after the other: x [P, In] with P = sum n_t, step t's rows at
+// [offset_t, offset_t + n_t) (packed_offsets). Rows past their end are not
+// stored (in lstm_layer they would be napping padding). s0 [B, H] with
+// B >= n_0; reset [P] (empty: all 0). output [P, H]; h_last, c_last [B, H]
+// hold each row's state after its last step (s0's row for a row that never
+// steps), detached.
+LstmSequence lstm_layer_packed(const Var& x, std::span<const int64_t> batch_sizes, const LstmState& s0,
+                               const Var& W_ih, const Var& W_hh, const Var& b_ih, const Var& b_hh,
+                               std::span<const uint8_t> reset = {});
+// [T + 1] offsets of each step's rows in a packed batch (the last is P).
+std::vector<int64_t> packed_offsets(std::span<const int64_t> batch_sizes);
+
 }  // namespace roctomap::nn

@@ -60,6 +60,7 @@ json experiment_settings_json(const ExperimentConfig& c) {
             {"batch", c.fusion.batch},
             {"segment", c.fusion.segment},
             {"bucket_pool", c.fusion.bucket_pool},
+            {"packed", c.fusion.packed},
             {"patience", c.fusion.patience},
             {"clip", c.fusion.clip_grad_norm},
             {"class_weights", c.fusion.class_weights}}},

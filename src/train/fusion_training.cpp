@@ -9,6 +9,7 @@
 #include <limits>
 #include <nlohmann/json.hpp>
 #include <numeric>
+#include <optional>
 
 #include "nn/optim.hpp"
 #include "core/classes.hpp"
@@ -129,6 +130,35 @@ SequenceBatch make_sequence_batch(const ObservationSet& set, std::span<const siz
   return b;
 }
 
+PackedSequenceBatch make_packed_batch(const ObservationSet& set, std::span<const size_t> seqs,
+                                      std::span<const int64_t> starts, int64_t t0, int64_t t1,
+                                      const mapping::Mntd& mntd) {
+  const int64_t B = static_cast<int64_t>(seqs.size()), T = std::max<int64_t>(0, t1 - t0), D = set.feature_dim;
+  PackedSequenceBatch b;
+  b.batch_sizes.assign(T, 0);
+  int64_t P = 0;
+  for (int64_t r = 0; r < B; ++r) {
+    const int64_t steps = std::clamp<int64_t>(set.length(seqs[r]) - starts[r] - t0, 0, T);
+    if (r > 0 && steps > 0 && steps > std::min(T, set.length(seqs[r - 1]) - starts[r - 1] - t0))
+      throw std::invalid_argument("make_packed_batch: rows must be in non-increasing order of remainder");
+    for (int64_t t = 0; t < steps; ++t) ++b.batch_sizes[t];
+    P += steps;
+  }
+  b.x = nn::Tensor::empty(nn::Shape{P, D});
+  b.reset.assign(P, 0);
+  b.target.resize(P);
+  int64_t row = 0;
+  for (int64_t t = 0; t < T; ++t)
+    for (int64_t r = 0; r < b.batch_sizes[t]; ++r, ++row) {
+      const int64_t first = set.offsets[seqs[r]] + starts[r], obs = first + t0 + t;
+      std::copy(set.feature(obs), set.feature(obs) + D, b.x.data() + row * D);
+      b.target[row] = set.target[obs];
+      if (obs > first && !keeps_state(mntd, set.frame[obs - 1], set.time[obs - 1], set.frame[obs], set.time[obs]))
+        b.reset[row] = 1;
+    }
+  return b;
+}
+
 SequenceEval evaluate_sequences(const nn::FusionLstm& model, const ObservationSet& set, int batch, int segment,
                                 const mapping::Mntd& mntd) {
   nn::NoGrad no_grad;
@@ -144,8 +174,8 @@ SequenceEval evaluate_sequences(const nn::FusionLstm& model, const ObservationSe
     const int64_t T = set.length(seqs[0]);
     nn::Lstm::State state = model.lstm().zero_state(static_cast<int64_t>(seqs.size()));
     for (int64_t t0 = 0; t0 < T; t0 += segment) {
-      const SequenceBatch b = make_sequence_batch(set, seqs, starts, t0, std::min(T, t0 + segment), mntd);
-      const nn::Var logits = model.forward(nullptr, b.x, state, b.step, b.reset);
+      const PackedSequenceBatch b = make_packed_batch(set, seqs, starts, t0, std::min(T, t0 + segment), mntd);
+      const nn::Var logits = model.forward_packed(nullptr, b.x, b.batch_sizes, state, b.reset);
       tally.add(logits.value.data(), b.target);
     }
   }
@@ -190,25 +220,37 @@ FusionEpochTrain train_fusion_epoch(nn::FusionLstm& model, nn::Adam& adam, const
       const std::span<const size_t> seqs(fb.seqs.data(), static_cast<size_t>(n));
       const std::span<const int64_t> starts(fb.starts.data(), static_cast<size_t>(n));
       const int64_t t1 = std::min(T, t0 + cfg.segment);
-      core::GovernedThreads::Unit unit(threads, static_cast<double>(n * (t1 - t0)));
-      const SequenceBatch b = make_sequence_batch(train, seqs, starts, t0, t1, cfg.mntd);
-      out.observed += b.observed;
-      out.processed += n * (t1 - t0);
-      const bool any_target = std::any_of(b.target.begin(), b.target.end(), [](int32_t t) { return t >= 0; });
+      // Packed: only the rows still running at each step are computed;
+      // padded: every row of the segment runs every step (rows past their
+      // end nap), the same loss and gradients up to rounding.
+      std::optional<PackedSequenceBatch> pb;
+      std::optional<SequenceBatch> sb;
+      if (cfg.packed) pb = make_packed_batch(train, seqs, starts, t0, t1, cfg.mntd);
+      else sb = make_sequence_batch(train, seqs, starts, t0, t1, cfg.mntd);
+      const std::vector<int32_t>& target = pb ? pb->target : sb->target;
+      const int64_t run = pb ? pb->observed() : n * (t1 - t0);
+      core::GovernedThreads::Unit unit(threads, static_cast<double>(run));
+      out.observed += pb ? pb->observed() : sb->observed;
+      out.processed += run;
+      auto forward = [&](nn::Tape* tp) {
+        return pb ? model.forward_packed(tp, pb->x, pb->batch_sizes, state, pb->reset)
+                  : model.forward(tp, sb->x, state, sb->step, sb->reset);
+      };
+      const bool any_target = std::any_of(target.begin(), target.end(), [](int32_t t) { return t >= 0; });
       if (!any_target) {  // nothing to learn here: only carry the state on
         nn::NoGrad no_grad;
-        model.forward(nullptr, b.x, state, b.step, b.reset);
+        forward(nullptr);
         continue;
       }
       store.zero_grad();
-      const nn::Var logits = model.forward(&tape, b.x, state, b.step, b.reset);
-      const nn::Var loss = nn::cross_entropy(logits, b.target, loss_opt);
+      const nn::Var logits = forward(&tape);
+      const nn::Var loss = nn::cross_entropy(logits, target, loss_opt);
       tape.backward(loss);
       tape.clear();
       if (cfg.clip_grad_norm > 0) nn::clip_grad_norm(store, cfg.clip_grad_norm);
       adam.step();
       ++out.optimizer_steps;
-      tally.add(logits.value.data(), b.target);
+      tally.add(logits.value.data(), target);
     }
     if (bar) {
       char status[96];

@@ -48,6 +48,10 @@ struct FusionTrainConfig {
   // an epoch about 4x faster but the small preset's Table I drops (Nap-LSTM
   // mean IoU 53.9 -> 44.9; docs/DESIGN.md, "Fusion training speed").
   int bucket_pool = 0;
+  // Packed segments (make_packed_batch): only the rows still running at a
+  // step are computed, so a segment costs its observed steps. false: padded
+  // segments (every row runs every step; the same training up to rounding).
+  bool packed = true;
   // The training MNTD: the state resets when a sequence's gap between two
   // observations exceeds it. The paper trains with MNTD = infinity (off).
   mapping::Mntd mntd = mapping::Mntd::infinite();
@@ -136,6 +140,21 @@ struct SequenceBatch {
 SequenceBatch make_sequence_batch(const ObservationSet& set, std::span<const size_t> seqs,
                                   std::span<const int64_t> starts, int64_t t0, int64_t t1,
                                   const mapping::Mntd& mntd = mapping::Mntd::infinite());
+
+// The same steps packed (nn::lstm_layer_packed): only the rows still running
+// at a step are stored, step t's rows after step t-1's. The rows must be in
+// non-increasing order of remainder (length - start), as a FusionBatch's are,
+// so that the rows running at every step are a prefix.
+struct PackedSequenceBatch {
+  nn::Tensor x;                      // [P, feature_dim]
+  std::vector<int64_t> batch_sizes;  // [t1 - t0] rows running at each step (non-increasing)
+  std::vector<uint8_t> reset;        // [P]
+  std::vector<int32_t> target;       // [P]
+  int64_t observed() const { return static_cast<int64_t>(target.size()); }
+};
+PackedSequenceBatch make_packed_batch(const ObservationSet& set, std::span<const size_t> seqs,
+                                      std::span<const int64_t> starts, int64_t t0, int64_t t1,
+                                      const mapping::Mntd& mntd = mapping::Mntd::infinite());
 
 // Inverse-frequency class weights of a set's targets: total / (K * count_c),
 // 0 for absent classes.

@@ -156,6 +156,25 @@ Case lstm_layer_case(std::vector<uint8_t> step, std::vector<uint8_t> reset) {
   return c;
 }
 
+// Packed: steps of 3, 3, 2, 1 rows out of a state of 4 (row 3 never steps,
+// row 2 ends after t = 1, row 1 after t = 2).
+Case lstm_layer_packed_case(std::vector<uint8_t> reset) {
+  const std::vector<int64_t> sizes{3, 3, 2, 1};
+  const int64_t P = 9, B = 4, In = 5, H = 4;
+  Rng rng(18);
+  Case c;
+  c.inputs = {
+      leaf("x", randn(Shape{P, In}, rng)),             leaf("h0", randn(Shape{B, H}, rng, 0.5f)),
+      leaf("c0", randn(Shape{B, H}, rng, 0.5f)),       leaf("W_ih", randn(Shape{4 * H, In}, rng, 0.4f)),
+      leaf("W_hh", randn(Shape{4 * H, H}, rng, 0.4f)), leaf("b_ih", randn(Shape{4 * H}, rng, 0.3f)),
+      leaf("b_hh", randn(Shape{4 * H}, rng, 0.3f))};
+  c.forward = [sizes, reset](Tape*, const Vars& v) {
+    return Vars{lstm_layer_packed(v[0], sizes, LstmState{v[1], v[2]}, v[3], v[4], v[5], v[6], reset).output};
+  };
+  c.atol = 3e-3;
+  return c;
+}
+
 // Every parameter of a store as a checked input.
 void add_params(Case& c, ParamStore& store) {
   for (int i = 0; i < store.size(); ++i) c.inputs.push_back(gradcheck::param(store.entry(i).name, store, i));
@@ -298,6 +317,9 @@ const std::vector<Row>& rows() {
       // Both: row 0 naps and resets at t = 2 (its state becomes zero).
       {"lstm_layer_nap_reset",
        [] { return lstm_layer_case({1, 1, 0, 1, 0, 1, 0, 1, 1, 1, 1, 0}, {0, 0, 0, 1, 0, 0, 1, 0, 0, 0, 1, 0}); }},
+      {"lstm_layer_packed", [] { return lstm_layer_packed_case({}); }},
+      // reset [P]: row 1 at t = 0 (no gradient to its h0, c0), row 0 at t = 2.
+      {"lstm_layer_packed_reset", [] { return lstm_layer_packed_case({0, 1, 0, 0, 0, 0, 1, 0, 0}); }},
       {"lstm_module_2_layers", [] { return lstm_module_case(false); }},
       {"lstm_module_2_layers_masks", [] { return lstm_module_case(true); }},
       {"linear_module", [] { return linear_module_case(); }},

@@ -144,3 +144,83 @@ TEST_F(FusionEpochThreads, OneAndTwoThreadsGiveTheSameBits) {
   EXPECT_EQ(losses[0], losses[1]);
   EXPECT_TRUE(weights[0] == weights[1]) << "1 and 2 threads trained different weights";
 }
+
+TEST(FusionBatches, PackedBatchHoldsTheRunningRowsOfThePaddedOne) {
+  ObservationSet set = random_set(40, 30, 3, 6);
+  for (size_t i = 0; i < set.frame.size(); ++i) set.frame[i] = static_cast<int64_t>(i * (i % 3));  // gaps
+  const auto plan = plan_fusion_batches(set, {.batch = 8, .pool = 0, .seed = 2}, 0);
+  const mapping::Mntd mntd = mapping::Mntd::parse("5f");
+  int64_t resets = 0;
+  for (const FusionBatch& fb : plan)
+    for (int64_t t0 = 0; t0 < fb.steps(); t0 += 7) {
+      const int64_t t1 = std::min(fb.steps(), t0 + 7), B = static_cast<int64_t>(fb.seqs.size());
+      const SequenceBatch pad = make_sequence_batch(set, fb.seqs, fb.starts, t0, t1, mntd);
+      const PackedSequenceBatch pk = make_packed_batch(set, fb.seqs, fb.starts, t0, t1, mntd);
+      ASSERT_EQ(static_cast<int64_t>(pk.batch_sizes.size()), t1 - t0);
+      EXPECT_EQ(pk.observed(), pad.observed);
+      int64_t row = 0;
+      for (int64_t t = 0; t < t1 - t0; ++t) {
+        EXPECT_EQ(pk.batch_sizes[t], fb.rows_at(t0 + t));
+        for (int64_t b = 0; b < B; ++b) {
+          const int64_t r = t * B + b;
+          if (b >= pk.batch_sizes[t]) {
+            EXPECT_EQ(pad.step[r], 0);
+            continue;
+          }
+          EXPECT_EQ(pad.step[r], 1);
+          EXPECT_EQ(pk.target[row], pad.target[r]);
+          EXPECT_EQ(pk.reset[row], pad.reset[r]);
+          resets += pk.reset[row];
+          for (int64_t d = 0; d < 3; ++d) EXPECT_EQ(pk.x.at(row * 3 + d), pad.x.at(r * 3 + d));
+          ++row;
+        }
+      }
+      EXPECT_EQ(row, pk.observed());
+    }
+  EXPECT_GT(resets, 0);
+  // Rows out of order (a shorter remainder before a longer one) are refused.
+  const FusionBatch& fb = plan.front();
+  std::vector<size_t> seqs(fb.seqs.rbegin(), fb.seqs.rend());
+  std::vector<int64_t> starts(fb.starts.rbegin(), fb.starts.rend());
+  if (fb.remaining.front() > fb.remaining.back()) {
+    EXPECT_THROW(make_packed_batch(set, seqs, starts, 0, fb.steps()), std::invalid_argument);
+  }
+}
+
+TEST(FusionEpochPacked, TrainsTheSameWeightsAsPaddedSegmentsUpToRounding) {
+  const ObservationSet set = random_set(200, 40, 16, 7);
+  FusionTrainConfig cfg;
+  cfg.batch = 16;
+  cfg.segment = 10;
+  cfg.progress = false;
+  cfg.adaptive_threads = false;
+  const std::vector<FusionBatch> plan = plan_fusion_batches(set, batch_plan(cfg), 0);
+  std::vector<std::vector<float>> weights;
+  std::vector<FusionEpochTrain> runs;
+  for (bool packed : {false, true}) {
+    cfg.packed = packed;
+    nn::ParamStore store;
+    nn::FusionLstm model(store, {.input = 16, .hidden = 32, .num_layers = 2, .num_classes = 4});
+    Rng rng(9);
+    model.init(rng);
+    nn::Adam adam(store, nn::AdamOptions{.lr = cfg.lr});
+    runs.push_back(train_fusion_epoch(model, adam, set, plan, cfg));
+    weights.push_back(store.flat_values().to_vector());
+  }
+  EXPECT_EQ(runs[0].observed, runs[1].observed);
+  EXPECT_EQ(runs[0].optimizer_steps, runs[1].optimizer_steps);
+  EXPECT_EQ(runs[1].processed, runs[1].observed) << "packed segments run no padding";
+  EXPECT_GT(runs[0].processed, runs[0].observed);
+  EXPECT_NEAR(runs[0].loss, runs[1].loss, 1e-5);
+  float moved = 0;
+  nn::ParamStore init_store;
+  nn::FusionLstm init(init_store, {.input = 16, .hidden = 32, .num_layers = 2, .num_classes = 4});
+  Rng rng(9);
+  init.init(rng);
+  const std::vector<float> w0 = init_store.flat_values().to_vector();
+  for (size_t i = 0; i < w0.size(); ++i) {
+    moved = std::max(moved, std::abs(weights[0][i] - w0[i]));
+    EXPECT_NEAR(weights[1][i], weights[0][i], 2e-5f) << "weight " << i;
+  }
+  EXPECT_GT(moved, 1e-3f) << "the epoch trained nothing";
+}

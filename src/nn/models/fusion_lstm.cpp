@@ -34,6 +34,12 @@ Var FusionLstm::forward(Tape* tape, const Tensor& x, Lstm::State& state, std::sp
   return decoder_(p, reshape(h, Shape{h.value.rows(), config_.hidden}));
 }
 
+Var FusionLstm::forward_packed(Tape* tape, const Tensor& x, std::span<const int64_t> batch_sizes,
+                               Lstm::State& state, std::span<const uint8_t> reset) const {
+  const Binder p{&store_, tape};
+  return decoder_(p, lstm_.packed(p, Var(x), batch_sizes, state, reset));  // [P, classes]
+}
+
 void FusionLstm::step(const Tensor& x, Tensor& h, Tensor& c, Tensor& probs) const {
   const int64_t N = x.rows(), In = config_.input, H = config_.hidden, L = config_.num_layers,
                 K = config_.num_classes, H4 = 4 * H;

@@ -32,6 +32,9 @@ class FusionLstm {
   // lstm_layer (step: 0 = nap; reset: 1 = zero before the step).
   Var forward(Tape* tape, const Tensor& x, Lstm::State& state, std::span<const uint8_t> step = {},
               std::span<const uint8_t> reset = {}) const;
+  // Training on a packed batch (Lstm::packed): x [P, In] -> logits [P, classes].
+  Var forward_packed(Tape* tape, const Tensor& x, std::span<const int64_t> batch_sizes, Lstm::State& state,
+                     std::span<const uint8_t> reset = {}) const;
 
   // Inference: one step for N cells at once. x [N, In] observations; h, c
   // [layers, N, H] states updated in place; probs [N, classes] written.
