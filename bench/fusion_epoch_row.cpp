@@ -121,7 +121,7 @@ std::unique_ptr<Row, RowDeleter> make_row(const std::string& observations, const
   r->cfg.clip_grad_norm = kClip;
   r->cfg.progress = false;
   r->cfg.packed = packed;
-  r->cfg.bucket_pool = pool >= 0 ? pool : 64;  // the row is the bucketed plan unless --pool says otherwise
+  if (pool >= 0) r->cfg.bucket_pool = pool;  // else the training's default plan
   r->batches = roctomap::plan_fusion_batches(r->set, roctomap::batch_plan(r->cfg), 0);
   r->adam = std::make_unique<nn::Adam>(r->store, nn::AdamOptions{.lr = r->cfg.lr});
   if (!sequences_out.empty()) write_sequences(sequences_out, *r);

@@ -1,7 +1,7 @@
 #pragma once
 // The fusion_train_epoch row of bench_engine: one epoch of train_fusion_epoch
-// (the Nap-LSTM's training: length-bucketed batches of 32, truncated BPTT over
-// segments of 50, cross-entropy, clipping at norm 5, Adam) over a fixed set of
+// (the Nap-LSTM's training: the default batch plan of 32 sequences, packed
+// segments of 50 steps (truncated BPTT), cross-entropy, clipping at norm 5, Adam) over a fixed set of
 // observation sequences, written to a file that torch_bench.py trains on too
 // (the same sequences, batches and start points: the same work).
 #include <cstdint>

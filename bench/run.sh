@@ -102,7 +102,10 @@ for t in $threads; do
     if [[ "$row" == fusion_train_epoch ]]; then
       # The same sequences and batch plan on both sides: ours writes them.
       run_ours "$t" "$row" --sequences-out "$results/sequences.bin" >>"$results/ours.jsonl"
+      # PyTorch both ways (padded segments, and PackedSequence as ours runs);
+      # the faster is the reference.
       run_reference "$t" "$row" --sequences "$results/sequences.bin" >>"$results/reference.jsonl"
+      run_reference "$t" "${row}_packed" --sequences "$results/sequences.bin" >>"$results/reference.jsonl"
     else
       run_ours "$t" "$row" >>"$results/ours.jsonl"
       run_reference "$t" "$row" >>"$results/reference.jsonl"
@@ -197,6 +200,14 @@ if not ours:
 key = lambda r: (r["bench"], r["threads"])
 O = {key(r): r for r in ours}
 R = {key(r): r for r in ref}
+# fusion_train_epoch: PyTorch padded and packed; the reference is the faster.
+for (b, t), r in list(R.items()):
+    if b == "fusion_train_epoch" and ("fusion_train_epoch_packed", t) in R:
+        p = R.pop(("fusion_train_epoch_packed", t))
+        best = dict(p if p["ms"] < r["ms"] else r)
+        best.update(bench="fusion_train_epoch", padded_ms=r["ms"], packed_ms=p["ms"],
+                    way="packed" if p["ms"] < r["ms"] else "padded")
+        R[(b, t)] = best
 threads = sorted({r["threads"] for r in ours})
 order = [b for b in dict.fromkeys(r["bench"] for r in ours) if b != "sgemm_1024"]
 GEMM_HEAVY = ("pointnet_train_step", "pointnet_infer_scan")
@@ -236,6 +247,8 @@ for t in threads:
             row["reference_sgemm_gflops"] = r.get("sgemm_gflops", sgemm(R, t))
             row["ours_fraction_of_sgemm"] = round(o["gflops"] / row["ours_sgemm_gflops"], 3)
             row["reference_fraction_of_sgemm"] = round(r["gflops"] / row["reference_sgemm_gflops"], 3)
+        if "padded_ms" in r:
+            row["reference_padded_ms"], row["reference_packed_ms"] = r["padded_ms"], r["packed_ms"]
         row["reference_blas"] = r["blas"]
         row["reference_blas_core"] = r.get("blas_core", "")
         row["reference_allocator"] = r["allocator"]

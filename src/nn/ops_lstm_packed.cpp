@@ -7,6 +7,7 @@
 #include <cstring>
 
 #include "nn/gemm.hpp"
+#include "nn/gemm_packed_rhs.hpp"
 #include "nn/lstm_kernels.hpp"
 #include "nn/ops.hpp"
 
@@ -62,6 +63,10 @@ LstmSequence lstm_layer_packed(const Var& x, std::span<const int64_t> batch_size
   Tensor cp_all = Tensor::empty(Shape{P, H});  // c entering the step (after reset)
   Tensor c_all = Tensor::empty(Shape{P, H});
   Tensor tc_all = Tensor::empty(Shape{P, H});
+  // W_hh^T packed once for the segment's per-step products (a buffer per
+  // thread, reused: the layers run one after the other).
+  static thread_local PackedRhs whh_t;
+  pack_rhs(whh_t, true, H, H4, W_hh.value.data(), H);
   LstmSequence res;
   res.h_last = s0.h.value.clone();
   res.c_last = s0.c.value.clone();
@@ -81,7 +86,7 @@ LstmSequence lstm_layer_packed(const Var& x, std::span<const int64_t> batch_size
           std::memset(cp + b * H, 0, row_bytes);
         }
     float* g = act.data() + off[t] * H4;
-    gemm(false, true, n, H4, H, 1.0f, hp, H, W_hh.value.data(), H, 1.0f, g, H4);
+    gemm_packed_rhs(n, hp, H, whh_t, 1.0f, g, H4);  // g += hp W_hh^T
     lstm_cell_forward(out.data() + off[t] * H, c_all.data() + off[t] * H, tc_all.data() + off[t] * H, g, cp, n, H);
     // Rows [n_{t+1}, n_t) end here: their final state.
     const int64_t n_next = t + 1 < T ? batch_sizes[t + 1] : 0;
@@ -105,6 +110,8 @@ LstmSequence lstm_layer_packed(const Var& x, std::span<const int64_t> batch_size
     // beyond n_{t+1} stay zero until a row joins going backwards.
     Tensor dh_next = Tensor::zeros(Shape{B, H}), dc_next = Tensor::zeros(Shape{B, H});
     Tensor dh = Tensor::empty(Shape{B, H}), dcp = Tensor::empty(Shape{B, H}), dhp = Tensor::empty(Shape{B, H});
+    static thread_local PackedRhs whh;
+    pack_rhs(whh, false, H4, H, Whh.data(), H);
     for (int64_t t = T - 1; t >= 0; --t) {
       const int64_t n = sizes[t];
       const float* go = gout.data() + off[t] * H;
@@ -113,7 +120,7 @@ LstmSequence lstm_layer_packed(const Var& x, std::span<const int64_t> batch_size
       lstm_cell_backward(dg, dcp.data(), dh.data(), dc_next.data(), act.data() + off[t] * H4,
                          cp_all.data() + off[t] * H, tc_all.data() + off[t] * H, n, H);
       // dhp[n, H] = dG_t W_hh
-      gemm(false, false, n, H, H4, 1.0f, dg, H4, Whh.data(), H, 0.0f, dhp.data(), H);
+      gemm_packed_rhs(n, dg, H4, whh, 0.0f, dhp.data(), H);
       if (!resetv.empty())
         for (int64_t b = 0; b < n; ++b)
           if (resetv[off[t] + b]) {  // the state was zeroed: nothing flows to step t-1

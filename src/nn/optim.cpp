@@ -60,7 +60,12 @@ std::vector<NamedTensor> Adam::state() { return {{"exp_avg", m_}, {"exp_avg_sq",
 
 float clip_grad_norm(ParamStore& store, float max_norm) {
   Tensor g = store.flat_grads();
-  const double norm = std::sqrt(g.vec().cast<double>().squaredNorm());
+  const float* gp = g.data();
+  const int64_t n = g.numel();
+  double sq = 0;  // in double, in a fixed order for every thread count (one thread)
+#pragma omp simd reduction(+ : sq)
+  for (int64_t i = 0; i < n; ++i) sq += static_cast<double>(gp[i]) * gp[i];
+  const double norm = std::sqrt(sq);
   if (norm > max_norm && norm > 0) g.vec() *= static_cast<float>(max_norm / (norm + 1e-6));
   return static_cast<float>(norm);
 }

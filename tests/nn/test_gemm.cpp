@@ -9,6 +9,7 @@
 
 #include "nn/gemm.hpp"
 #include "nn/gemm_kernel.hpp"
+#include "nn/gemm_packed_rhs.hpp"
 #include "nn/rng.hpp"
 
 using namespace roctomap::nn;
@@ -120,4 +121,41 @@ TEST(Gemm, SameResultForEveryThreadCount) {
         ASSERT_NEAR(results[r][i], results[0][i], 1e-4f * (1.0f + std::abs(results[0][i])))
             << "threads " << r + 1 << " element " << i;
   }
+}
+
+TEST(GemmPackedRhs, MatchesReferenceAndDoesNotDependOnTheOtherRows) {
+  // Row counts around the 12-row tile, columns around the 32-column panels,
+  // both storages of B, beta 0 and 1, row strides wider than the rows.
+  const std::vector<Case> cases = {{1, 1, 1}, {5, 7, 3}, {12, 32, 128}, {13, 33, 17}, {30, 512, 128}, {3, 128, 512},
+                                   {4, 40, 0}};
+  Rng rng(12);
+  for (const Case& c : cases)
+    for (bool tb : {false, true})
+      for (float beta : {0.0f, 1.0f}) {
+        const int64_t lda = c.K + 3, ldb = (tb ? c.K : c.N) + 2, ldc = c.N + 5;
+        const std::vector<float> A = random_vec(c.M * lda, rng), B = random_vec((tb ? c.N : c.K) * ldb, rng);
+        std::vector<float> C = random_vec(c.M * ldc, rng);
+        if (beta == 0.0f)
+          for (int64_t i = 0; i < c.M; ++i)
+            for (int64_t j = 0; j < c.N; ++j) C[i * ldc + j] = NAN;  // never read
+        const std::vector<float> want = reference(false, tb, c.M, c.N, c.K, 1.0f, A, lda, B, ldb, beta, C, ldc,
+                                                  nullptr, false);
+        PackedRhs P;
+        pack_rhs(P, tb, c.K, c.N, B.data(), ldb);
+        std::vector<float> got = C;
+        gemm_packed_rhs(c.M, A.data(), lda, P, beta, got.data(), ldc);
+        for (int64_t i = 0; i < c.M; ++i) {
+          for (int64_t j = 0; j < c.N; ++j)
+            ASSERT_NEAR(got[i * ldc + j], want[i * ldc + j], 1e-4 * (1 + std::sqrt(static_cast<double>(c.K))))
+                << "M " << c.M << " N " << c.N << " K " << c.K << " trans_b " << tb << " beta " << beta << " at " << i
+                << ", " << j;
+          for (int64_t j = c.N; j < ldc; ++j) ASSERT_EQ(got[i * ldc + j], C[i * ldc + j]) << "wrote past N";
+        }
+        // The last row alone gives the same bits as within the whole call.
+        if (c.M > 1) {
+          std::vector<float> one(C.begin() + (c.M - 1) * ldc, C.begin() + c.M * ldc);
+          gemm_packed_rhs(1, A.data() + (c.M - 1) * lda, lda, P, beta, one.data(), ldc);
+          for (int64_t j = 0; j < c.N; ++j) ASSERT_EQ(one[j], got[(c.M - 1) * ldc + j]) << "row alone, column " << j;
+        }
+      }
 }
