@@ -1,7 +1,7 @@
 #pragma once
 // The fusion_train_epoch row of bench_engine: one epoch of train_fusion_epoch
-// (the Nap-LSTM's training: length-bucketed batches of 32, truncated BPTT over
-// segments of 50, cross-entropy, clipping at norm 5, Adam) over a fixed set of
+// (the Nap-LSTM's training: the default batch plan of 32 sequences, packed
+// segments of 50 steps (truncated BPTT), cross-entropy, clipping at norm 5, Adam) over a fixed set of
 // observation sequences, written to a file that torch_bench.py trains on too
 // (the same sequences, batches and start points: the same work).
 #include <cstdint>
@@ -22,9 +22,10 @@ struct RowDeleter {
 // Loads the sequences from an observation cache (observations != ""), or
 // generates kSequences synthetic ones with the small preset's lengths; writes
 // them and the epoch's batch plan to `sequences_out` when given. pool: the
-// batch plan's length-sorting pool (FusionTrainConfig::bucket_pool; < 0: its default).
+// batch plan's length-sorting pool (FusionTrainConfig::bucket_pool; < 0: its default);
+// packed: FusionTrainConfig::packed (false: the padded segments, for comparison).
 std::unique_ptr<Row, RowDeleter> make_row(const std::string& observations, const std::string& sequences_out,
-                                          int pool = -1);
+                                          int pool = -1, bool packed = true);
 // One training epoch; returns the observation steps trained.
 int64_t run_epoch(Row& row);
 // A line of facts about the set and the plan (for stderr).

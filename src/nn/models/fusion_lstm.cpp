@@ -35,6 +35,12 @@ Var FusionLstm::forward(Tape* tape, const Tensor& x, Lstm::State& state, std::sp
   return decoder_(p, reshape(h, Shape{h.value.rows(), config_.hidden}));
 }
 
+Var FusionLstm::forward_packed(Tape* tape, const Tensor& x, std::span<const int64_t> batch_sizes,
+                               Lstm::State& state, std::span<const uint8_t> reset) const {
+  const Binder p{&store_, tape};
+  return decoder_(p, lstm_.packed(p, Var(x), batch_sizes, state, reset));  // [P, classes]
+}
+
 void FusionLstm::step(const Tensor& x, Tensor& h, Tensor& c, Tensor& probs) const {
   check_shape("FusionLstm::step (x)", x, Shape{x.rows(), config_.input});
   step_rows(x.rows(), x.data(), nullptr, h, c, probs);
