@@ -55,6 +55,10 @@ const FrameResult& LidarOdometry::register_frame(std::span<const Eigen::Vector3d
       estimate_normals(frame_, source_, 1.5 * config_.voxel_size, normals_);
     last_.icp = align_points_to_map(source_, std::span(maps, num_maps), prediction,
                                     normals_.empty() ? coarse : icp, icp_buffer_, normals_);
+    last_.pairable_points = source_.size();
+    if (!normals_.empty() && last_.icp.converged)  // the warm-up's point to plane: the planar points only
+      last_.pairable_points = static_cast<size_t>(
+          std::count_if(normals_.begin(), normals_.end(), [](const Eigen::Vector3d& v) { return !v.isZero(); }));
     // A warm-up that wanders along a direction its planes leave free: point to point from where it got.
     if (!normals_.empty() && !last_.icp.converged)
       last_.icp = align_points_to_map(source_, std::span(maps, num_maps), last_.icp.pose, icp, icp_buffer_);

@@ -69,6 +69,7 @@ struct FrameResult {
   Pose pose = Pose::Identity();  // sensor -> world
   IcpResult icp;                 // iterations 0 for a first scan without a map
   size_t source_points = 0;      // after downsampling
+  size_t pairable_points = 0;    // those that took part in icp: all, or in the warm-up the planar ones
   double sigma = 0;              // the adaptive threshold used
   bool refined = false;          // the point-to-plane refinement was taken
 };

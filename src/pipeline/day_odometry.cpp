@@ -110,7 +110,7 @@ DayOdometry estimate_day_poses(const data::SemanticKittiSequence& seq, const std
     const auto t0 = std::chrono::steady_clock::now();
     const odometry::FrameResult& r = odom.register_frame(points);
     ms += core::ms_since(t0);
-    const double matched = r.source_points ? double(r.icp.correspondences) / double(r.source_points) : 0.0;
+    const double matched = r.pairable_points ? double(r.icp.correspondences) / double(r.pairable_points) : 0.0;
     if (i > 0 && (!r.icp.converged || matched < config.min_correspondence_fraction))
       throw DayAlignmentError(where + ": odometry lost track of day " + day + " at scan " + std::to_string(i) + ": " +
                               (r.icp.converged ? "only " + pct(matched) + " of the scan found a map point (at least " +

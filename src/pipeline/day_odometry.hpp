@@ -34,7 +34,8 @@ struct DayOdometryConfig {
   // one plane on another (a wall on the ground) reaches about 57 %.
   double min_inlier_fraction = 0.7;
   double inlier_distance = 0.5;  // m
-  // Tracking: at least this fraction of each scan's points find a map point.
+  // Tracking: at least this fraction of each scan's points find a map point
+  // (of its planar points in the point-to-plane warm-up, where only they take part).
   double min_correspondence_fraction = 0.3;
   // A day that defines the world frame (no map before it): its first scan is
   // registered once more at the end, to the map of the rest of the day, and

@@ -174,6 +174,13 @@ TEST(LidarOdometry, FollowsARayCastDrive) {
     const FrameResult& r = odom.register_frame(testing::yard_scan(truth.back()));
     if (k > 0) {
       EXPECT_TRUE(r.icp.converged) << "scan " << k;
+      // The warm-up pairs its planar points only, and counts only them as pairable.
+      EXPECT_LE(r.icp.correspondences, r.pairable_points) << "scan " << k;
+      if (k <= cfg.plane_warmup_scans) {
+        EXPECT_LT(r.pairable_points, r.source_points) << "scan " << k;
+      } else {
+        EXPECT_EQ(r.pairable_points, r.source_points) << "scan " << k;
+      }
     }
     est.push_back(r.pose);
   }
