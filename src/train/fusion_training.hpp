@@ -3,10 +3,10 @@
 // IV-B): sequence to sequence from a cell's observations to its labels, with
 // the MNTD infinite (a sequence is the cell's observations only, so napping
 // through unobserved frames is implicit), mini-batches of 32 sequences, each
-// from a random start point to its end (bucketed by remaining length:
-// fusion_batches.hpp), unrolled with truncated BPTT over
-// segments of a fixed length (the state carried into the next segment
-// detached, shorter sequences masked), 100 epochs of Adam with lr 0.001
+// from a random start point to its end (fusion_batches.hpp), unrolled with
+// truncated BPTT over segments of a fixed length (the state carried into the
+// next segment detached), each segment packed: only the rows still running at
+// a step are computed (make_packed_batch), 100 epochs of Adam with lr 0.001
 // decayed by 0.95 per epoch, NLL loss. Validation steps every validation
 // sequence from its start; early stopping keeps the best epoch's weights.
 #include <cstdint>
@@ -44,9 +44,10 @@ struct FusionTrainConfig {
   bool random_start = true;     // each sequence from a random start point (else from 0)
   // Length bucketing (fusion_batches.hpp): batches per pool of sequences
   // sorted by remaining length; 0: plain shuffled batches (each runs to its
-  // longest remainder, mostly padding). Off by default: bucketed (64) trains
-  // an epoch about 4x faster but the small preset's Table I drops (Nap-LSTM
-  // mean IoU 53.9 -> 44.9; docs/DESIGN.md, "Fusion training speed").
+  // longest remainder; packed segments compute none of the padding). Off by
+  // default: with packed segments bucketing saves only ~10 % more and trains
+  // another model, whose Table I dropped (Nap-LSTM mean IoU 53.9 -> 44.9;
+  // docs/DESIGN.md, "Fusion training speed").
   int bucket_pool = 0;
   // Packed segments (make_packed_batch): only the rows still running at a
   // step are computed, so a segment costs its observed steps. false: padded
