@@ -43,7 +43,11 @@ const FrameResult& LidarOdometry::register_frame(std::span<const Eigen::Vector3d
   last_.sigma = threshold_.sigma();
   last_.source_points = source_.size();
   const VoxelHashMap* maps[2] = {&map_, prior_};
-  const size_t num_maps = prior_ ? 2 : 1;
+  // The warm-up registers to the day's own scans only: point to plane from a
+  // zero-velocity guess metres off pairs with the wrong faces of a full prior
+  // map (a simulated day aligned to five earlier ones went 6 m off).
+  const bool own_only = !poses_.empty() && poses_.size() <= static_cast<size_t>(config_.plane_warmup_scans);
+  const size_t num_maps = prior_ && !own_only ? 2 : 1;
   const bool have_map = !map_.empty() || (prior_ && !prior_->empty());
   Pose guess = prediction;  // where ICP started from
   if (have_map) {
@@ -51,8 +55,8 @@ const FrameResult& LidarOdometry::register_frame(std::span<const Eigen::Vector3d
     IcpSettings coarse = icp;  // point to point, when the refinement finishes it
     if (config_.plane_refinement) coarse.convergence = config_.coarse_convergence;
     normals_.clear();
-    if (!poses_.empty() && poses_.size() <= static_cast<size_t>(config_.plane_warmup_scans))
-      estimate_normals(frame_, source_, 1.5 * config_.voxel_size, normals_);
+    const bool warmup = !poses_.empty() && poses_.size() <= static_cast<size_t>(config_.plane_warmup_scans);
+    if (warmup) estimate_normals(frame_, source_, 1.5 * config_.voxel_size, normals_);
     last_.icp = align_points_to_map(source_, std::span(maps, num_maps), prediction,
                                     normals_.empty() ? coarse : icp, icp_buffer_, normals_);
     last_.pairable_points = source_.size();

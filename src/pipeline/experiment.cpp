@@ -25,7 +25,7 @@ std::pair<std::string, json> estimated_poses(const ExperimentConfig& c, const st
                                              const std::vector<std::string>& days, std::vector<StageTime>& times) {
   if (!c.estimate_poses) return {root, data_fp};
   const std::string dir = (fs::path(c.out_dir) / "data_estimated").string();
-  const json fp = {{"data", data_fp}, {"days", days}, {"odometry", "plane refinement, re-anchored first day"}};
+  const json fp = {{"data", data_fp}, {"days", days}, {"odometry", "plane refinement, re-anchored first day, warm-up on the own map"}};
   times.push_back(run_stage("estimate poses", dir, fp, [&](bool) { return estimated_poses_stage(root, days, dir); }));
   return {dir, fp};
 }
