@@ -90,11 +90,15 @@ Lstm::State Lstm::zero_state(int64_t batch) const {
   return s;
 }
 
-Var Lstm::operator()(const Binder& p, const Var& x, State& state, std::span<const uint8_t> step,
-                     std::span<const uint8_t> reset) const {
+void Lstm::check_layers(const State& state) const {
   if (static_cast<int64_t>(state.h.size()) != num_layers || static_cast<int64_t>(state.c.size()) != num_layers)
     shape_error("Lstm", "state has " + std::to_string(state.h.size()) + " layers, the model " +
                             std::to_string(num_layers));
+}
+
+Var Lstm::operator()(const Binder& p, const Var& x, State& state, std::span<const uint8_t> step,
+                     std::span<const uint8_t> reset) const {
+  check_layers(state);
   Var h = x;
   for (int64_t k = 0; k < num_layers; ++k) {
     LstmSequence s = lstm_layer(h, LstmState{Var(state.h[k]), Var(state.c[k])}, p(w_ih[k]), p(w_hh[k]),
@@ -108,9 +112,7 @@ Var Lstm::operator()(const Binder& p, const Var& x, State& state, std::span<cons
 
 Var Lstm::packed(const Binder& p, const Var& x, std::span<const int64_t> batch_sizes, State& state,
                  std::span<const uint8_t> reset) const {
-  if (static_cast<int64_t>(state.h.size()) != num_layers || static_cast<int64_t>(state.c.size()) != num_layers)
-    shape_error("Lstm", "state has " + std::to_string(state.h.size()) + " layers, the model " +
-                            std::to_string(num_layers));
+  check_layers(state);
   Var h = x;
   for (int64_t k = 0; k < num_layers; ++k) {
     LstmSequence s = lstm_layer_packed(h, batch_sizes, LstmState{Var(state.h[k]), Var(state.c[k])}, p(w_ih[k]),

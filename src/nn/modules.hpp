@@ -72,6 +72,10 @@ struct Lstm {
   // after its last step.
   Var packed(const Binder& p, const Var& x, std::span<const int64_t> batch_sizes, State& state,
              std::span<const uint8_t> reset = {}) const;
+
+ private:
+  // A shape error unless the state has one h and one c per layer.
+  void check_layers(const State& state) const;
 };
 
 }  // namespace roctomap::nn
