@@ -58,6 +58,13 @@ if(CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
 endif()
 if(ROCTOMAP_WERROR)
   target_compile_options(roctomap_options INTERFACE -Werror)
+  # g++ 12 reports the self-initialised vectors inside its own AVX-512
+  # intrinsics (_mm256_undefined_pd, GCC bug 105593) as -Wuninitialized where
+  # Eigen's AVX-512 reductions are inlined (-march=native on an AVX-512 host):
+  # still printed, not fatal. Fixed in g++ 13.
+  if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
+    target_compile_options(roctomap_options INTERFACE -Wno-error=uninitialized)
+  endif()
 endif()
 if(ROCTOMAP_NATIVE)
   target_compile_options(roctomap_options INTERFACE -march=native)
@@ -65,8 +72,8 @@ endif()
 if(ROCTOMAP_SANITIZE)
   target_compile_options(roctomap_options INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   # With the sanitizers, g++ 12 also reports the self-initialised vectors of
-  # its own AVX-512 intrinsics (_mm512_undefined_ps) as -Wuninitialized; the
-  # Release build keeps that warning on (and fatal in CI).
+  # its own AVX-512 intrinsics (_mm512_undefined_ps) as -Wuninitialized (see
+  # ROCTOMAP_WERROR above: the Release build prints it, not fatal).
   if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
     target_compile_options(roctomap_options INTERFACE -Wno-uninitialized)
   endif()

@@ -691,7 +691,9 @@ TEST(SemanticMap, RowMixturesRebuildThePooledFeatures) {
       ASSERT_GE(obs.mix_count[c], 1);
       mixed_cells += obs.mix_count[c] > 1;
       for (int32_t k = k0; k < k0 + obs.mix_count[c]; ++k) {
-        if (k > k0) EXPECT_LT(obs.mix_row[k - 1], obs.mix_row[k]);  // distinct rows, in order
+        if (k > k0) {
+          EXPECT_LT(obs.mix_row[k - 1], obs.mix_row[k]);  // distinct rows, in order
+        }
         total += obs.mix_weight[k];
         for (int j = 0; j < 256; ++j) x[j] += obs.mix_weight[k] * f.at(obs.mix_row[k] * 256 + j);
       }
