@@ -53,24 +53,6 @@ constexpr TileFn kTiles[MR + 1] = {nullptr,  tile<1>, tile<2>, tile<3>,  tile<4>
 
 }  // namespace
 
-void pack_rhs(PackedRhs& out, bool trans_b, int64_t K, int64_t N, const float* B, int64_t ldb) {
-  out.K = K;
-  out.N = N;
-  out.B = B;
-  out.ldb = ldb;
-  out.trans = trans_b;
-  if (!trans_b) return;  // op(B) = B row-major: its rows are the panels' rows already
-  // B stored [N, K]: transposed into panels [K][32], 32 rows of B at a time.
-  const int64_t panels = (N + NR - 1) / NR;
-  out.panels.resize(panels * K * NR);
-  for (int64_t p = 0; p < panels; ++p) {
-    float* panel = out.panels.data() + p * K * NR;
-    const int64_t j0 = p * NR, n = std::min(NR, N - j0);
-    for (int64_t k = 0; k < K; ++k)
-      for (int64_t j = 0; j < n; ++j) panel[k * NR + j] = B[(j0 + j) * ldb + k];
-  }
-}
-
 void gemm_packed_rhs(int64_t M, const float* A, int64_t lda, const PackedRhs& B, float beta, float* C, int64_t ldc) {
   const int64_t K = B.K, N = B.N, panels = (N + NR - 1) / NR;
   if (K == 0) {
@@ -91,18 +73,30 @@ void gemm_packed_rhs(int64_t M, const float* A, int64_t lda, const PackedRhs& B,
 
 #else
 
+void gemm_packed_rhs(int64_t M, const float* A, int64_t lda, const PackedRhs& B, float beta, float* C, int64_t ldc) {
+  gemm(false, B.trans, M, B.N, B.K, 1.0f, A, lda, B.B, B.ldb, beta, C, ldc);
+}
+
+#endif
+
 void pack_rhs(PackedRhs& out, bool trans_b, int64_t K, int64_t N, const float* B, int64_t ldb) {
   out.K = K;
   out.N = N;
   out.B = B;
   out.ldb = ldb;
   out.trans = trans_b;
-}
-
-void gemm_packed_rhs(int64_t M, const float* A, int64_t lda, const PackedRhs& B, float beta, float* C, int64_t ldc) {
-  gemm(false, B.trans, M, B.N, B.K, 1.0f, A, lda, B.B, B.ldb, beta, C, ldc);
-}
-
+#if defined(__AVX512F__)
+  if (!trans_b) return;  // op(B) = B row-major: its rows are the panels' rows already
+  // B stored [N, K]: transposed into panels [K][32], 32 rows of B at a time.
+  const int64_t panels = (N + NR - 1) / NR;
+  out.panels.resize(panels * K * NR);
+  for (int64_t p = 0; p < panels; ++p) {
+    float* panel = out.panels.data() + p * K * NR;
+    const int64_t j0 = p * NR, n = std::min(NR, N - j0);
+    for (int64_t k = 0; k < K; ++k)
+      for (int64_t j = 0; j < n; ++j) panel[k * NR + j] = B[(j0 + j) * ldb + k];
+  }
 #endif
+}
 
 }  // namespace roctomap::nn

@@ -3,6 +3,7 @@
 #include <cstring>
 
 #include "nn/gemm.hpp"
+#include "nn/lstm_grads.hpp"
 #include "nn/lstm_kernels.hpp"
 #include "nn/ops.hpp"
 
@@ -79,8 +80,7 @@ LstmSequence lstm_layer(const Var& x, const LstmState& s0, const Var& W_ih, cons
   }
   Tape* tape = tape_of({&x, &s0.h, &s0.c, &W_ih, &W_hh, &b_ih, &b_hh});
   const Tensor xv = x.value, Wih = W_ih.value, Whh = W_hh.value;
-  const int xid = x.id, h0id = s0.h.id, c0id = s0.c.id, wiid = W_ih.id, whid = W_hh.id,
-            biid = b_ih.id, bhid = b_hh.id;
+  const LstmGradIds ids{x.id, s0.h.id, s0.c.id, W_ih.id, W_hh.id, b_ih.id, b_hh.id};
   std::vector<uint8_t> stepv(step.begin(), step.end()), resetv(reset.begin(), reset.end());
   res.output = tape->record(out, [=](Tape& tp, const Tensor& gout) {
     auto steps_b = [&](int64_t t, int64_t b) { return stepv.empty() || stepv[t * B + b] != 0; };
@@ -112,24 +112,31 @@ LstmSequence lstm_layer(const Var& x, const LstmState& s0, const Var& W_ih, cons
       std::swap(dh_next, dhp);
       dc_next.copy_from(dcp);
     }
-    if (h0id >= 0) tp.accumulate(h0id, dh_next);
-    if (c0id >= 0) tp.accumulate(c0id, dc_next);
-    if (xid >= 0) {  // dx[T*B, In] = dG W_ih
-      Tensor dx = Tensor::empty(xv.shape());
-      gemm(false, false, T * B, In, H4, 1.0f, dG.data(), H4, Wih.data(), In, 0.0f, dx.data(), In);
-      tp.accumulate(xid, std::move(dx));
-    }
-    if (wiid >= 0)  // dW_ih += dG^T x
-      gemm(true, false, H4, In, T * B, 1.0f, dG.data(), H4, xv.data(), In, 1.0f, tp.grad(wiid).data(), In);
-    if (whid >= 0)  // dW_hh += dG^T h_prev
-      gemm(true, false, H4, H, T * B, 1.0f, dG.data(), H4, hp_all.data(), H, 1.0f, tp.grad(whid).data(), H);
-    if (biid >= 0 || bhid >= 0) {
-      const Eigen::VectorXf db = dG.mat().colwise().sum().transpose();
-      if (biid >= 0) tp.grad(biid).vec() += db;
-      if (bhid >= 0) tp.grad(bhid).vec() += db;
-    }
+    accumulate_lstm_grads(tp, ids, dG, xv, hp_all, Wih, dh_next, dc_next);
   });
   return res;
+}
+
+void accumulate_lstm_grads(Tape& tp, const LstmGradIds& ids, const Tensor& dG, const Tensor& x,
+                           const Tensor& h_prev, const Tensor& W_ih, const Tensor& dh0, const Tensor& dc0) {
+  const int64_t H4 = W_ih.dim(0), In = W_ih.dim(1), H = H4 / 4, R = dG.numel() / H4;
+  if (ids.h0 >= 0) tp.accumulate(ids.h0, dh0);
+  if (ids.c0 >= 0) tp.accumulate(ids.c0, dc0);
+  if (ids.x >= 0) {  // dx[R, In] = dG W_ih
+    Tensor dx = Tensor::empty(x.shape());
+    gemm(false, false, R, In, H4, 1.0f, dG.data(), H4, W_ih.data(), In, 0.0f, dx.data(), In);
+    tp.accumulate(ids.x, std::move(dx));
+  }
+  if (ids.w_ih >= 0)  // dW_ih += dG^T x
+    gemm(true, false, H4, In, R, 1.0f, dG.data(), H4, x.data(), In, 1.0f, tp.grad(ids.w_ih).data(), In);
+  if (ids.w_hh >= 0)  // dW_hh += dG^T h_prev
+    gemm(true, false, H4, H, R, 1.0f, dG.data(), H4, h_prev.data(), H, 1.0f, tp.grad(ids.w_hh).data(), H);
+  if (ids.b_ih >= 0 || ids.b_hh >= 0) {
+    const Eigen::Map<const Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>> g(dG.data(), R, H4);
+    const Eigen::VectorXf db = g.colwise().sum().transpose();
+    if (ids.b_ih >= 0) tp.grad(ids.b_ih).vec() += db;
+    if (ids.b_hh >= 0) tp.grad(ids.b_hh).vec() += db;
+  }
 }
 
 }  // namespace roctomap::nn

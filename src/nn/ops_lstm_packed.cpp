@@ -8,6 +8,7 @@
 
 #include "nn/gemm.hpp"
 #include "nn/gemm_packed_rhs.hpp"
+#include "nn/lstm_grads.hpp"
 #include "nn/lstm_kernels.hpp"
 #include "nn/ops.hpp"
 
@@ -99,8 +100,7 @@ LstmSequence lstm_layer_packed(const Var& x, std::span<const int64_t> batch_size
   }
   Tape* tape = tape_of({&x, &s0.h, &s0.c, &W_ih, &W_hh, &b_ih, &b_hh});
   const Tensor xv = x.value, Wih = W_ih.value, Whh = W_hh.value;
-  const int xid = x.id, h0id = s0.h.id, c0id = s0.c.id, wiid = W_ih.id, whid = W_hh.id, biid = b_ih.id,
-            bhid = b_hh.id;
+  const LstmGradIds ids{x.id, s0.h.id, s0.c.id, W_ih.id, W_hh.id, b_ih.id, b_hh.id};
   std::vector<int64_t> sizes(batch_sizes.begin(), batch_sizes.end());
   std::vector<uint8_t> resetv(reset.begin(), reset.end());
   res.output = tape->record(out, [=](Tape& tp, const Tensor& gout) {
@@ -130,22 +130,7 @@ LstmSequence lstm_layer_packed(const Var& x, std::span<const int64_t> batch_size
       std::memcpy(dh_next.data(), dhp.data(), n * row_bytes);
       std::memcpy(dc_next.data(), dcp.data(), n * row_bytes);
     }
-    if (h0id >= 0) tp.accumulate(h0id, dh_next);
-    if (c0id >= 0) tp.accumulate(c0id, dc_next);
-    if (xid >= 0) {  // dx[P, In] = dG W_ih
-      Tensor dx = Tensor::empty(xv.shape());
-      gemm(false, false, P, In, H4, 1.0f, dG.data(), H4, Wih.data(), In, 0.0f, dx.data(), In);
-      tp.accumulate(xid, std::move(dx));
-    }
-    if (wiid >= 0)  // dW_ih += dG^T x
-      gemm(true, false, H4, In, P, 1.0f, dG.data(), H4, xv.data(), In, 1.0f, tp.grad(wiid).data(), In);
-    if (whid >= 0)  // dW_hh += dG^T h_prev
-      gemm(true, false, H4, H, P, 1.0f, dG.data(), H4, hp_all.data(), H, 1.0f, tp.grad(whid).data(), H);
-    if (biid >= 0 || bhid >= 0) {
-      const Eigen::VectorXf db = dG.mat().colwise().sum().transpose();
-      if (biid >= 0) tp.grad(biid).vec() += db;
-      if (bhid >= 0) tp.grad(bhid).vec() += db;
-    }
+    accumulate_lstm_grads(tp, ids, dG, xv, hp_all, Wih, dh_next, dc_next);
   });
   return res;
 }
