@@ -1,6 +1,7 @@
 // bench_mapping: one mapping workload per invocation, one JSON line on stdout.
 //
 //   bench_mapping --row NAME --threads T [--scans S] [--adaptive] [--state-precision fp32|fp16|bf16]
+//                 [--max-points N]
 //
 // Rows (bench/README.md describes each):
 //   map_insert_scan  OccupancyMap::insert against plain OctoMap
@@ -25,7 +26,10 @@
 //                    --adaptive each scan's thread count (up to T) is chosen
 //                    by core::ThreadGovernor as `roctomap infer` does by
 //                    default; mean_ms (probes included) and one_thread_scans
-//                    say what that cost and chose.
+//                    say what that cost and chose. --max-points N feeds the
+//                    network at most N points per cluster (0: all; default:
+//                    the detector's default); network_points is the mean
+//                    number of points it saw per scan.
 //   odometry_scan    Lidar odometry (odometry::LidarOdometry, KISS-ICP's
 //                    defaults) on the same S consecutive paper-preset scans
 //                    (about 59,000 points each), and the mapper end to end
@@ -185,9 +189,11 @@ void map_insert_scan(int threads, int count) {
 
 // adaptive: each scan's thread count (up to `threads`) chosen by a
 // ThreadGovernor from the scans' times, as `roctomap infer` does by default.
-void map_scan_end_to_end(int threads, int count, mapping::StatePrecision precision, bool adaptive) {
+void map_scan_end_to_end(int threads, int count, mapping::StatePrecision precision, bool adaptive, int max_points) {
   const auto scans = paper_scans(count);
-  const mapping::Detector detector(mapping::DetectorConfig{}, 1);  // untrained weights: the timing is the same
+  mapping::DetectorConfig dc;
+  if (max_points >= 0) dc.max_points_per_cluster = max_points;
+  const mapping::Detector detector(dc, 1);  // untrained weights: the timing is the same
   nn::ParamStore store;
   nn::FusionLstm lstm(store);
   nn::Rng rng(2);
@@ -199,7 +205,7 @@ void map_scan_end_to_end(int threads, int count, mapping::StatePrecision precisi
   cfg32.state_precision = mapping::StatePrecision::kF32;
   mapping::SemanticMap map32(cfg32, &lstm);  // the same observations fused with fp32 states
   std::vector<double> ground, cluster, network, transform, insert, pooling, fusion, fusion32, total, pcl;
-  double clusters = 0, pcl_clusters = 0;
+  double clusters = 0, pcl_clusters = 0, network_points = 0;
   core::GovernedThreads governed(adaptive);  // as mapping::map_days does per scan
   std::vector<int> used;
   for (const auto& s : scans) {
@@ -220,6 +226,8 @@ void map_scan_end_to_end(int threads, int count, mapping::StatePrecision precisi
     pooling.push_back(tm.pooling_ms);
     fusion.push_back(tm.fusion_ms);
     clusters += double(det.clusters.size()) / scans.size();
+    for (const auto& c : det.clusters)
+      network_points += double(mapping::Detector::network_points(c, dc.max_points_per_cluster).size()) / scans.size();
     // PCL's clustering of the same non-ground points (not part of the total).
     std::vector<uint8_t> skip = det.ground;
     for (size_t i = 0; i < s.sensor.xyz.size() / 3; ++i)
@@ -239,12 +247,13 @@ void map_scan_end_to_end(int threads, int count, mapping::StatePrecision precisi
       "{\"bench\": \"map_scan_end_to_end\", \"side\": \"ours\", \"threads\": %d, \"omp_threads\": %d, \"scans\": %d, "
       "\"adaptive\": %s, \"mean_ms\": %.3f, \"one_thread_scans\": %.0f, \"ms\": %.3f, \"ground_ms\": %.3f, \"cluster_ms\": %.3f, \"network_ms\": %.3f, \"transform_ms\": %.3f, "
       "\"insert_ms\": %.3f, \"pooling_ms\": %.3f, \"fusion_ms\": %.3f, \"clusters\": %.1f, "
-      "\"reference_ms\": %.3f, \"reference_clusters\": %.1f, \"cluster_ratio\": %.3f, \"cells\": %zu, "
+      "\"max_points_per_cluster\": %d, \"network_points\": %.0f, \"reference_ms\": %.3f, \"reference_clusters\": %.1f, \"cluster_ratio\": %.3f, \"cells\": %zu, "
       "\"map_bytes\": %zu, \"state_precision\": \"%s\", \"payload_bytes_per_cell\": %zu, "
       "\"fusion_fp32_ms\": %.3f, \"fusion_ratio_vs_fp32\": %.3f, \"peak_rss_mib\": %.1f}\n",
       threads, omp_get_max_threads(), count, adaptive ? "true" : "false", mean_ms, one_thread_scans, median(total),
       median(ground), median(cluster), median(network),
-      median(transform), median(insert), median(pooling), median(fusion), clusters, median(pcl), pcl_clusters,
+      median(transform), median(insert), median(pooling), median(fusion), clusters, dc.max_points_per_cluster,
+      network_points, median(pcl), pcl_clusters,
       median(cluster) / median(pcl), map.num_cells(), map.memory_bytes(),
       mapping::state_precision_name(precision).c_str(), map.payload_bytes_per_cell(), median(fusion32),
       median(fusion) / median(fusion32), rss);
@@ -306,6 +315,7 @@ int main(int argc, char** argv) {
   std::string row;
   int threads = 1, scans = 20;
   bool adaptive = false;
+  int max_points = -1;  // -1: the detector's default
   std::string precision = mapping::state_precision_name(mapping::SemanticMapConfig{}.state_precision);
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
@@ -318,6 +328,7 @@ int main(int argc, char** argv) {
     else if (a == "--scans") scans = std::stoi(value());
     else if (a == "--adaptive") adaptive = true;
     else if (a == "--state-precision") precision = value();
+    else if (a == "--max-points") max_points = std::stoi(value());
     else if (a == "-h" || a == "--help") usage(nullptr);
     else usage(("unknown argument " + a).c_str());
   }
@@ -327,7 +338,7 @@ int main(int argc, char** argv) {
     map_insert_scan(threads, scans);
   else if (row == "map_scan_end_to_end")
     try {
-      map_scan_end_to_end(threads, scans, mapping::parse_state_precision(precision), adaptive);
+      map_scan_end_to_end(threads, scans, mapping::parse_state_precision(precision), adaptive, max_points);
     } catch (const std::invalid_argument& e) {
       usage(e.what());
     }
