@@ -31,7 +31,7 @@ struct EvalDetectorOptions {
 };
 
 void run_eval_detector(const EvalDetectorOptions& o) {
-  const mapping::Detector detector(o.model);
+  const mapping::Detector detector(o.model, o.mapping.detector);
   ClusterEval ev;
   std::string source;
   nlohmann::json timings;
@@ -95,6 +95,9 @@ void add_eval_detector(CLI::App& eval) {
   det->add_option("--days", opts->days, "Days (sequences) of --data: 08-14, 01,03, all")->capture_default_str()->needs(data);
   det->add_option("--scan-stride", opts->mapping.scan_stride, "Use every K-th scan of a day")
       ->capture_default_str()->check(CLI::PositiveNumber)->needs(data);
+  det->add_option("--max-points-per-cluster", opts->mapping.detector.max_points_per_cluster,
+                  "Network input per cluster, as the mapper's option (0: all)")
+      ->capture_default_str()->check(CLI::NonNegativeNumber);
   det->add_option("--json", opts->json, "Also write the scores as JSON to this file");
   det->callback([opts, kitti, data] {
     if (kitti->count() == 0 && data->count() == 0) throw CLI::RequiredError("--kitti or --data");
