@@ -13,9 +13,10 @@
 //       (odometry), the ATE in the common world frame (odometry + day
 //       alignment) and the day-to-day alignment error (the rigid transform
 //       that best maps the day onto its truth, relative to day one's).
+#include <Eigen/Geometry>
+#include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <Eigen/Geometry>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -166,9 +167,28 @@ int seq_trace(const std::string& root, const std::string& day) {
   return 0;
 }
 
+// The lowest, 5th-percentile and median fit of a day's scans to the previous
+// days' map (DayOdometry::prior_fit), and how many scans were judged.
+struct FitSummary {
+  double min = 0, p05 = 0, median = 0;
+  size_t judged = 0;
+};
+FitSummary summarize_fits(std::vector<double> fits) {
+  std::erase_if(fits, [](double f) { return std::isnan(f); });
+  FitSummary s;
+  s.judged = fits.size();
+  if (fits.empty()) return s;
+  std::sort(fits.begin(), fits.end());
+  s.min = fits.front();
+  s.p05 = fits[fits.size() / 20];
+  s.median = fits[fits.size() / 2];
+  return s;
+}
+
 int sim_days(const std::string& root, const std::vector<std::string>& days) {
   pipeline::DayOdometryConfig cfg;
   cfg.odometry = config_from_env();
+  if (const char* v = std::getenv("ROCTOMAP_MIN_PRIOR_FIT")) cfg.min_prior_fit = std::atof(v);
   odometry::RegistrationMap map(cfg.odometry.voxel_size, cfg.odometry.max_points_per_voxel);
   const data::ClassMap cm = data::default_semantickitti_class_map();
   odometry::Pose gauge = odometry::Pose::Identity();  // true world <- estimated world (fixed by day one)
@@ -185,14 +205,17 @@ int sim_days(const std::string& root, const std::vector<std::string>& days) {
     const odometry::AbsoluteError raw = odometry::absolute_trajectory_error(truth, world, false);
     if (d == 0) first_alignment = aligned.alignment;
     const odometry::Pose day_error = first_alignment.inverse() * aligned.alignment;
+    const FitSummary fit = summarize_fits(est.prior_fit);
     std::printf("{\"bench\": \"sim_days\", \"day\": \"%s\", \"scans\": %zu, \"path_m\": %.1f, \"ate_rms_m\": %.3f, "
                 "\"world_ate_rms_m\": %.3f, \"world_ate_max_m\": %.3f, \"alignment_error_m\": %.3f, "
                 "\"alignment_error_deg\": %.3f, \"world_offset_m\": %.3f, \"world_offset_deg\": %.3f, "
-                "\"first_scan_inliers\": %.2f, \"ms_per_scan\": %.1f}\n",
+                "\"first_scan_inliers\": %.2f, \"prior_fit_min\": %.3f, \"prior_fit_p05\": %.3f, "
+                "\"prior_fit_median\": %.3f, \"prior_fit_scans\": %zu, \"ms_per_scan\": %.1f, \"fit_check_ms_per_scan\": %.1f}\n",
                 days[d].c_str(), seq.size(), odometry::path_length(truth), aligned.rms, raw.rms, raw.max,
                 day_error.translation().norm(), odometry::rotation_angle(day_error) * 180.0 / 3.14159265358979,
                 aligned.alignment.translation().norm(),
-                odometry::rotation_angle(aligned.alignment) * 180.0 / 3.14159265358979, est.first_scan_inliers, est.mean_ms);
+                odometry::rotation_angle(aligned.alignment) * 180.0 / 3.14159265358979, est.first_scan_inliers, fit.min,
+                fit.p05, fit.median, fit.judged, est.mean_ms, est.prior_fit_ms);
     std::fflush(stdout);
   }
   return 0;

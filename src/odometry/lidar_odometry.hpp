@@ -86,6 +86,10 @@ class LidarOdometry {
   const std::vector<Pose>& poses() const { return poses_; }
   const VoxelHashMap& local_map() const { return map_; }
   const OdometryConfig& config() const { return config_; }
+  // The last scan as registered (sensor frame): cropped and downsampled at
+  // half the voxel size (what the map took), and the coarser registration source.
+  std::span<const Eigen::Vector3d> frame() const { return frame_; }
+  std::span<const Eigen::Vector3d> source() const { return source_; }
 
  private:
   // The point-to-plane refinement of last_.icp (OdometryConfig::plane_refinement).

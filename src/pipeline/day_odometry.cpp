@@ -1,5 +1,6 @@
 #include "pipeline/day_odometry.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -29,6 +30,31 @@ std::string day_names(const odometry::RegistrationMap& map) {
   for (size_t i = 0; i < map.days().size(); ++i)
     s += (i == 0 ? "" : (i + 1 == map.days().size() ? " and " : ", ")) + map.days()[i].name;
   return s;
+}
+
+// DayOdometryConfig::min_prior_fit for scan i of an aligned day at its
+// registered pose: the fit appended to `fits` (NaN where not judged), a
+// DayAlignmentError when it is too low.
+void check_prior_fit(const odometry::LidarOdometry& odom, const data::Pose& pose, const odometry::RegistrationMap& map,
+                     const odometry::VoxelHashMap& coverage, const DayOdometryConfig& config, const std::string& where,
+                     const std::string& day, size_t i, std::vector<Eigen::Vector3d>& normals,
+                     std::vector<double>& fits) {
+  const odometry::PriorFit fit =
+      odometry::prior_fit(odom.frame(), odom.source(), pose, map.voxels(), coverage, config.prior_fit, normals);
+  const bool judged = fit.covered > 0 && fit.coverage() >= config.min_prior_coverage;
+  if (judged && fit.fit() < config.min_prior_fit) {
+    double lo = 1, hi = 0;
+    for (const double f : fits)
+      if (!std::isnan(f)) lo = std::min(lo, f), hi = std::max(hi, f);
+    throw DayAlignmentError(
+        where + ": day " + day + " drifted off the map of " + day_names(map) + " at scan " + std::to_string(i) +
+        ": only " + pct(fit.fit()) + " of its points above the ground lie within " +
+        num(config.prior_fit.inlier_distance) + " m of the map where the map covers them (at least " +
+        pct(config.min_prior_fit) + " needed" +
+        (hi > 0 ? "; the day's scans before it fit with " + pct(lo) + "-" + pct(hi) : std::string()) +
+        "); was part of the recording lost, or does the place differ from the earlier days?");
+  }
+  fits.push_back(judged ? fit.fit() : std::nan(""));
 }
 
 }  // namespace
@@ -104,6 +130,12 @@ DayOdometry estimate_day_poses(const data::SemanticKittiSequence& seq, const std
   const bool reanchoring = !align && config.reanchor_first_scan;
   const std::vector<Eigen::Vector3d> first_points = reanchoring ? points : std::vector<Eigen::Vector3d>{};
   odometry::VoxelHashMap rest(oc.voxel_size, std::numeric_limits<double>::max(), oc.max_points_per_voxel);
+  std::vector<Eigen::Vector3d> normals;
+  const auto t_coverage = std::chrono::steady_clock::now();
+  const odometry::VoxelHashMap coverage =
+      odometry::coverage_map(align ? std::span(map->points()) : std::span<const Eigen::Vector3d>{},
+                             config.prior_fit.coverage_voxel);
+  double fit_ms = core::ms_since(t_coverage);
   double ms = 0;
   for (size_t i = 0; i < n; ++i) {
     if (i > 0) points = scan_points(seq.scan(i));
@@ -117,6 +149,9 @@ DayOdometry estimate_day_poses(const data::SemanticKittiSequence& seq, const std
                                                      pct(config.min_correspondence_fraction) + " needed)"
                                                : std::string("the registration did not converge in ") +
                                                      std::to_string(oc.max_iterations) + " iterations"));
+    const auto t1 = std::chrono::steady_clock::now();
+    if (align) check_prior_fit(odom, r.pose, *map, coverage, config, where, day, i, normals, out.prior_fit);
+    fit_ms += core::ms_since(t1);
     out.poses.push_back(r.pose);
     if (reanchoring && i > 0) {
       odometry::crop_range(points, oc.min_range, oc.max_range, cropped);
@@ -131,6 +166,7 @@ DayOdometry estimate_day_poses(const data::SemanticKittiSequence& seq, const std
   }
   if (reanchoring) out.reanchored = reanchor_on_first_scan(first_points, rest, config, out.poses);
   out.mean_ms = ms / static_cast<double>(n);
+  out.prior_fit_ms = fit_ms / static_cast<double>(n);
   if (map) {
     map->begin_day(day, out.poses.front());
     for (size_t i = 0; i < n; ++i) map->add_scan(frames[i], out.poses[i]);

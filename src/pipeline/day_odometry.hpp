@@ -13,6 +13,7 @@
 
 #include "data/semantickitti.hpp"
 #include "odometry/lidar_odometry.hpp"
+#include "odometry/prior_fit.hpp"
 #include "odometry/registration_map.hpp"
 
 namespace roctomap::pipeline {
@@ -37,6 +38,16 @@ struct DayOdometryConfig {
   // Tracking: at least this fraction of each scan's points find a map point
   // (of its planar points in the point-to-plane warm-up, where only they take part).
   double min_correspondence_fraction = 0.3;
+  // Drift inside the previous days' map (an aligned day): at every scan, of
+  // its points above the ground that the map covers (odometry/prior_fit.hpp),
+  // at least min_prior_fit within prior_fit.inlier_distance of it. Scans where
+  // the map covers under min_prior_coverage of those points (a day going
+  // beyond the old map) are not judged. The tracking check above does not see
+  // such a drift: a scan metres off in a dense lot still pairs most of its
+  // points within the adaptive threshold.
+  odometry::PriorFitConfig prior_fit;
+  double min_prior_fit = 0.7;
+  double min_prior_coverage = 0.5;
   // A day that defines the world frame (no map before it): its first scan is
   // registered once more at the end, to the map of the rest of the day, and
   // the day's poses are turned so that it stays at `start`. While the map is
@@ -52,7 +63,9 @@ struct DayOdometry {
   bool reanchored = false;        // DayOdometryConfig::reanchor_first_scan was applied
   double first_scan_inliers = 0;  // fraction, when aligned
   double first_scan_rms = 0;      // m, when aligned
+  std::vector<double> prior_fit;  // per scan, when aligned: PriorFit::fit(), NaN where not judged
   double mean_ms = 0;             // odometry per scan
+  double prior_fit_ms = 0;        // the prior-map fit check per scan (with the coverage map's share)
 };
 
 // One scan's points as doubles (finite ones).

@@ -1,7 +1,8 @@
 // Days without poses: estimated by odometry and aligned to the map of the
 // days before, on a tiny simulated lot with its poses withheld (compared
 // with the withheld poses); a day that does not overlap the map is refused;
-// the registration map in map.h5 round-trips and old files have none.
+// a day that loses part of its recording and drifts inside the map is
+// refused; the registration map in map.h5 round-trips and old files have none.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -149,6 +150,66 @@ TEST_F(DayAlignment, ADayThatDoesNotOverlapTheMapIsRefused) {
     EXPECT_NE(msg.find(seq.string()), std::string::npos) << msg;
   }
   EXPECT_FALSE(fs::exists(fs::path(path("out")) / "poses" / "02" / "poses.txt"));  // nothing written for it
+}
+
+// Day `to` of `dir`: the scans `keep` of day `from` (renumbered), their times,
+// calib.txt, and no poses.txt.
+void copy_scans(const fs::path& dir, const std::string& from, const std::string& to, const std::vector<size_t>& keep) {
+  const fs::path src = dir / "sequences" / from, dst = dir / "sequences" / to;
+  fs::create_directories(dst / "velodyne");
+  fs::create_directories(dst / "labels");
+  const std::vector<double> times = data::read_times((src / "times.txt").string());
+  std::vector<double> kept;
+  char a[32], b[32];
+  for (size_t k = 0; k < keep.size(); ++k) {
+    for (const auto& [sub, ext] : {std::pair{"velodyne", "bin"}, std::pair{"labels", "label"}}) {
+      std::snprintf(a, sizeof a, "%06zu.%s", keep[k], ext);
+      std::snprintf(b, sizeof b, "%06zu.%s", k, ext);
+      fs::copy_file(src / sub / a, dst / sub / b);
+    }
+    kept.push_back(times.at(keep[k]));
+  }
+  data::write_times((dst / "times.txt").string(), kept);
+  fs::copy_file(src / "calib.txt", dst / "calib.txt");
+}
+
+// Issue 16 item 5: the small preset's lot (one scan per 3.2 m), day 01 with
+// its poses; day 02 without them and with two scans (6.4 m of the drive)
+// lost from the recording. The constant-velocity guess is then 6.4 m behind,
+// ICP settles on a wrong fit and the day went on 6.8 m off (world ATE 7.8 m)
+// with 86 % of its first scan aligned and no refusal; the prior-map fit of
+// the scan after the gap is 0.3-0.5 against 0.9 before it. The same scans
+// without the gap are not refused.
+TEST_F(DayAlignment, ADayThatLosesPartOfItsRecordingAndDriftsInsideTheMapIsRefused) {
+  testing::simulate_tiny_lot(path("lot"), 2, 80, 512);
+  const fs::path lot = path("lot");
+  std::vector<size_t> intact, gap;
+  for (size_t i = 0; i < 16; ++i) {
+    intact.push_back(i);
+    if (i < 10 || i > 11) gap.push_back(i);
+  }
+  copy_scans(lot, "02", "03", intact);
+  copy_scans(lot, "02", "04", gap);
+  // Scans 0-15 of day 02, intact: aligned, not refused, on the withheld poses.
+  const DayPoses good = prepare_day_poses(lot.string(), {"01", "03"}, path("out"), cm_, std::nullopt, 1,
+                                          DayOdometryConfig{}, false);
+  const auto truth = data::SemanticKittiSequence::open(lot.string(), "02", cm_);
+  const auto mine = data::SemanticKittiSequence::open(lot.string(), "03", cm_, {good.pose_files.at("03")});
+  double worst = 0;
+  for (size_t i = 0; i < mine.size(); ++i)
+    worst = std::max(worst, (mine.pose(i).translation() - truth.pose(i).translation()).norm());
+  EXPECT_LT(worst, 0.2);
+  // With the gap: refused at the scan after it, naming the day, the scan and the fit; nothing written.
+  try {
+    prepare_day_poses(lot.string(), {"01", "04"}, path("out"), cm_, std::nullopt, 1, DayOdometryConfig{}, false);
+    ADD_FAILURE() << "no DayAlignmentError";
+  } catch (const DayAlignmentError& e) {
+    const std::string msg = e.what();
+    EXPECT_NE(msg.find((lot / "sequences" / "04").string()), std::string::npos) << msg;
+    EXPECT_NE(msg.find("day 04 drifted off the map of day 01 at scan 10: only "), std::string::npos) << msg;
+    EXPECT_NE(msg.find("(at least 70% needed; the day's scans before it fit with "), std::string::npos) << msg;
+  }
+  EXPECT_FALSE(fs::exists(fs::path(path("out")) / "poses" / "04" / "poses.txt"));
 }
 
 TEST_F(DayAlignment, RegistrationMapRoundTripsInsideAMapFileAndOldFilesHaveNone) {

@@ -1,7 +1,8 @@
 // The odometry on the simulated lot's sparse scans (the small preset: one scan
 // per 3.2 m): the point-to-plane refinement keeps the estimate on the ground
-// along the first aisle, where point to point alone climbs metres. And the
-// re-anchoring of a day on its first scan, on the ray-cast yard.
+// along the first aisle, where point to point alone climbs metres. And, on
+// the ray-cast yard, the re-anchoring of a day on its first scan and the fit
+// of a scan to a prior map (the drift check of days aligned to earlier ones).
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -11,6 +12,7 @@
 #include "data/semantickitti.hpp"
 #include "odometry/lidar_odometry.hpp"
 #include "odometry/preprocess.hpp"
+#include "odometry/prior_fit.hpp"
 #include "odometry/synthetic_scene.hpp"
 #include "pipeline/day_odometry.hpp"
 
@@ -84,6 +86,42 @@ TEST(Reanchor, TurnsADayTiltedAboutItsFirstScanBack) {
   EXPECT_LT(worst(), 0.03);
   EXPECT_EQ(poses[0].matrix(), truth[0].matrix());  // the first scan stays where the day started
   EXPECT_LT(rotation_angle(truth.back().inverse() * poses.back()), 0.05 * M_PI / 180);
+}
+
+TEST(PriorFit, AScanFitsThePriorMapWhereItWasTakenNotMetresAwayAndOnlyWhereTheMapCoversIt) {
+  // The prior map: the yard surveyed every 0.25 m; the scan from pose 4 of the drive.
+  const std::vector<Eigen::Vector3d> survey = testing::yard_surfaces(0.25);
+  VoxelHashMap prior(1.0, 1e9, 20);
+  prior.add_points(survey);
+  const VoxelHashMap coverage = coverage_map(survey, PriorFitConfig{}.coverage_voxel);
+  const Pose pose = testing::yard_pose(4);
+  std::vector<Eigen::Vector3d> cropped, frame, source, normals;
+  crop_range(testing::yard_scan(pose), 5, 100, cropped);
+  voxel_downsample(cropped, 0.5, frame);
+  voxel_downsample(frame, 1.5, source);
+  const PriorFit at = prior_fit(frame, source, pose, prior, coverage, {}, normals);
+  EXPECT_NEAR(at.ground_z, -2.0, 0.05);  // the sensor at z ~ 0, the yard's floor at -2
+  ASSERT_GT(at.structure, 100u);
+  EXPECT_LT(at.structure, at.points * 3 / 4);  // the floor is left out
+  EXPECT_GT(at.coverage(), 0.99);
+  EXPECT_GT(at.fit(), 0.9);
+  // 1.5 m off along both axes: the floor would still fit, the walls and boxes do not.
+  Pose off = pose;
+  off.translation() += Eigen::Vector3d(1.5, 1.5, 0);
+  const PriorFit shifted = prior_fit(frame, source, off, prior, coverage, {}, normals);
+  EXPECT_GT(shifted.coverage(), 0.95);  // still inside the map
+  EXPECT_LT(shifted.fit(), 0.3);
+  // A map of the yard west of x = 0 only: the scan's points east of it are
+  // not covered and do not count against the fit.
+  std::vector<Eigen::Vector3d> west;
+  for (const Eigen::Vector3d& p : survey)
+    if (p.x() < 0) west.push_back(p);
+  VoxelHashMap half(1.0, 1e9, 20);
+  half.add_points(west);
+  const PriorFit part = prior_fit(frame, source, pose, half, coverage_map(west, 2.0), {}, normals);
+  EXPECT_LT(part.coverage(), 0.9);
+  EXPECT_GT(part.coverage(), 0.2);
+  EXPECT_GT(part.fit(), 0.9);
 }
 
 }  // namespace
