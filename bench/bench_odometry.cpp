@@ -27,6 +27,8 @@
 #include "data/semantickitti.hpp"
 #include "odometry/metrics.hpp"
 #include "odometry/preprocess.hpp"
+#include "odometry/prior_fit.hpp"
+#include "odometry/registration.hpp"
 #include "pipeline/day_odometry.hpp"
 
 using namespace roctomap;
@@ -221,6 +223,59 @@ int sim_days(const std::string& root, const std::vector<std::string>& days) {
   return 0;
 }
 
+double percentile(std::vector<double> v, double p) {
+  if (v.empty()) return 0;
+  std::sort(v.begin(), v.end());
+  return v[std::min(v.size() - 1, static_cast<size_t>(p * static_cast<double>(v.size())))];
+}
+
+int wrong_fits(const std::string& root, const std::vector<std::string>& days) {
+  pipeline::DayOdometryConfig cfg;
+  const odometry::OdometryConfig& oc = cfg.odometry;
+  odometry::RegistrationMap map(oc.voxel_size, oc.max_points_per_voxel);
+  const data::ClassMap cm = data::default_semantickitti_class_map();
+  const double moves[][2] = {{1, 0}, {-1, 0}, {2.5, 0}, {-2.5, 0}, {5, 0}, {-5, 0}, {6.5, 0}, {-6.5, 0},
+                             {0, 1.5}, {0, -1.5}, {0, 3}, {0, -3}};  // m along, across
+  for (size_t d = 0; d < days.size(); ++d) {
+    const data::SemanticKittiSequence seq = data::SemanticKittiSequence::open(root, days[d], cm);
+    const odometry::RegistrationMap prior = map.first_days(map.days().size());
+    const pipeline::DayOdometry est = pipeline::estimate_day_poses(seq, days[d], &map, cfg);
+    if (prior.empty()) continue;
+    const odometry::VoxelHashMap coverage = odometry::coverage_map(prior.points(), cfg.prior_fit.coverage_voxel);
+    const odometry::VoxelHashMap* maps[1] = {&prior.voxels()};
+    std::vector<Eigen::Vector3d> cropped, frame, source, buffer, normals;
+    std::vector<double> good, wrong, paired;
+    size_t unjudged = 0;
+    for (size_t i = 0; i < seq.size(); ++i) {
+      odometry::crop_range(pipeline::scan_points(seq.scan(i)), oc.min_range, oc.max_range, cropped);
+      odometry::voxel_downsample(cropped, 0.5 * oc.voxel_size, frame);
+      odometry::voxel_downsample(frame, 1.5 * oc.voxel_size, source);
+      const odometry::Pose& pose = est.poses[i];
+      good.push_back(odometry::prior_fit(frame, source, pose, prior.voxels(), coverage, cfg.prior_fit, normals).fit());
+      for (const auto& m : moves)
+        for (const double sigma : {0.5, 1.0}) {
+          odometry::Pose guess = pose;
+          guess.translation() += pose.linear() * Eigen::Vector3d(m[0], m[1], 0);
+          const odometry::IcpResult r =
+              odometry::align_points_to_map(source, maps, guess, {3 * sigma, sigma / 3, 100, 1e-4}, buffer);
+          if ((r.pose.translation() - pose.translation()).norm() < 0.5) continue;
+          const odometry::PriorFit f = odometry::prior_fit(frame, source, r.pose, prior.voxels(), coverage, cfg.prior_fit, normals);
+          if (f.coverage() < cfg.min_prior_coverage) ++unjudged;
+          wrong.push_back(f.fit());
+          paired.push_back(double(r.correspondences) / double(source.size()));
+        }
+    }
+    std::printf("{\"bench\": \"wrong_fits\", \"day\": \"%s\", \"good_min\": %.3f, \"good_median\": %.3f, "
+                "\"wrong\": %zu, \"wrong_unjudged\": %zu, \"wrong_max\": %.3f, \"wrong_p99\": %.3f, "
+                "\"wrong_median\": %.3f, \"wrong_paired_median\": %.3f, \"threshold\": %.2f}\n",
+                days[d].c_str(), percentile(good, 0), percentile(good, 0.5), wrong.size(), unjudged,
+                percentile(wrong, 1), percentile(wrong, 0.99), percentile(wrong, 0.5), percentile(paired, 0.5),
+                cfg.min_prior_fit);
+    std::fflush(stdout);
+  }
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -232,10 +287,12 @@ int main(int argc, char** argv) {
     if (argc == 4 && std::strcmp(argv[1], "kitti_trace") == 0) return kitti_trace(argv[2], argv[3]);
     if (argc >= 4 && std::strcmp(argv[1], "sim_days") == 0)
       return sim_days(argv[2], std::vector<std::string>(argv + 3, argv + argc));
+    if (argc >= 4 && std::strcmp(argv[1], "wrong_fits") == 0)
+      return wrong_fits(argv[2], std::vector<std::string>(argv + 3, argv + argc));
   } catch (const std::exception& e) {
     std::fprintf(stderr, "bench_odometry: %s\n", e.what());
     return 1;
   }
-  std::fprintf(stderr, "usage: bench_odometry kitti_drift DAY_DIR DRIVE | sim_days ROOT DAY [DAY ...]\n");
+  std::fprintf(stderr, "usage: bench_odometry kitti_drift DAY_DIR DRIVE | sim_days ROOT DAY [DAY ...] | wrong_fits ROOT DAY [DAY ...]\n");
   return 2;
 }

@@ -199,6 +199,14 @@ TEST_F(DayAlignment, ADayThatLosesPartOfItsRecordingAndDriftsInsideTheMapIsRefus
   for (size_t i = 0; i < mine.size(); ++i)
     worst = std::max(worst, (mine.pose(i).translation() - truth.pose(i).translation()).norm());
   EXPECT_LT(worst, 0.2);
+  // With the gap and the check off, the day is tracked on metres off (scan 10 of day 04 is scan 12 of day 02).
+  DayOdometryConfig unchecked;
+  unchecked.min_prior_fit = 0;
+  const DayPoses off = prepare_day_poses(lot.string(), {"01", "04"}, path("unchecked"), cm_, std::nullopt, 1,
+                                         unchecked, false);
+  const auto drifted = data::SemanticKittiSequence::open(lot.string(), "04", cm_, {off.pose_files.at("04")});
+  ASSERT_EQ(drifted.size(), 14u);
+  EXPECT_GT((drifted.pose(13).translation() - truth.pose(15).translation()).norm(), 3.0);
   // With the gap: refused at the scan after it, naming the day, the scan and the fit; nothing written.
   try {
     prepare_day_poses(lot.string(), {"01", "04"}, path("out"), cm_, std::nullopt, 1, DayOdometryConfig{}, false);
