@@ -15,6 +15,7 @@
 //       that best maps the day onto its truth, relative to day one's).
 #include <Eigen/Geometry>
 #include <algorithm>
+#include <cstddef>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -169,28 +170,44 @@ int seq_trace(const std::string& root, const std::string& day) {
   return 0;
 }
 
-// The lowest, 5th-percentile and median fit of a day's scans to the previous
-// days' map (DayOdometry::prior_fit), and how many scans were judged.
+double percentile(std::vector<double> v, double p) {
+  std::erase_if(v, [](double f) { return std::isnan(f); });
+  if (v.empty()) return 0;
+  std::sort(v.begin(), v.end());
+  return v[std::min(v.size() - 1, static_cast<size_t>(p * static_cast<double>(v.size())))];
+}
+
+// Per scan (NaN where not judged): its fit over the median fit of the day's
+// judged scans before it, what DayOdometryConfig::min_relative_prior_fit bounds.
+double relative_fit(const std::vector<double>& fits, size_t i, double fit) {
+  std::vector<double> before(fits.begin(), fits.begin() + static_cast<std::ptrdiff_t>(std::min(i, fits.size())));
+  std::erase_if(before, [](double f) { return std::isnan(f); });
+  if (before.empty() || std::isnan(fit)) return std::nan("");
+  return fit / percentile(before, 0.5);
+}
+
+// The drift check's numbers of a day (DayOdometry::prior_fit): the fits'
+// lowest, 5th percentile and median, the lowest relative fit, the scans judged.
 struct FitSummary {
-  double min = 0, p05 = 0, median = 0;
+  double min = 0, p05 = 0, median = 0, min_relative = 0;
   size_t judged = 0;
 };
-FitSummary summarize_fits(std::vector<double> fits) {
-  std::erase_if(fits, [](double f) { return std::isnan(f); });
+FitSummary summarize_fits(const std::vector<double>& fits) {
   FitSummary s;
-  s.judged = fits.size();
-  if (fits.empty()) return s;
-  std::sort(fits.begin(), fits.end());
-  s.min = fits.front();
-  s.p05 = fits[fits.size() / 20];
-  s.median = fits[fits.size() / 2];
+  s.judged = static_cast<size_t>(std::count_if(fits.begin(), fits.end(), [](double f) { return !std::isnan(f); }));
+  s.min = percentile(fits, 0);
+  s.p05 = percentile(fits, 0.05);
+  s.median = percentile(fits, 0.5);
+  std::vector<double> rel;
+  for (size_t i = 0; i < fits.size(); ++i) rel.push_back(relative_fit(fits, i, fits[i]));
+  s.min_relative = percentile(rel, 0);
   return s;
 }
 
 int sim_days(const std::string& root, const std::vector<std::string>& days) {
   pipeline::DayOdometryConfig cfg;
   cfg.odometry = config_from_env();
-  if (const char* v = std::getenv("ROCTOMAP_MIN_PRIOR_FIT")) cfg.min_prior_fit = std::atof(v);
+  if (const char* v = std::getenv("ROCTOMAP_RELATIVE_PRIOR_FIT")) cfg.min_relative_prior_fit = std::atof(v);
   odometry::RegistrationMap map(cfg.odometry.voxel_size, cfg.odometry.max_points_per_voxel);
   const data::ClassMap cm = data::default_semantickitti_class_map();
   odometry::Pose gauge = odometry::Pose::Identity();  // true world <- estimated world (fixed by day one)
@@ -212,25 +229,21 @@ int sim_days(const std::string& root, const std::vector<std::string>& days) {
                 "\"world_ate_rms_m\": %.3f, \"world_ate_max_m\": %.3f, \"alignment_error_m\": %.3f, "
                 "\"alignment_error_deg\": %.3f, \"world_offset_m\": %.3f, \"world_offset_deg\": %.3f, "
                 "\"first_scan_inliers\": %.2f, \"prior_fit_min\": %.3f, \"prior_fit_p05\": %.3f, "
-                "\"prior_fit_median\": %.3f, \"prior_fit_scans\": %zu, \"ms_per_scan\": %.1f, \"fit_check_ms_per_scan\": %.1f}\n",
+                "\"prior_fit_median\": %.3f, \"prior_fit_min_relative\": %.3f, \"prior_fit_scans\": %zu, \"ms_per_scan\": %.1f, \"fit_check_ms_per_scan\": %.1f}\n",
                 days[d].c_str(), seq.size(), odometry::path_length(truth), aligned.rms, raw.rms, raw.max,
                 day_error.translation().norm(), odometry::rotation_angle(day_error) * 180.0 / 3.14159265358979,
                 aligned.alignment.translation().norm(),
                 odometry::rotation_angle(aligned.alignment) * 180.0 / 3.14159265358979, est.first_scan_inliers, fit.min,
-                fit.p05, fit.median, fit.judged, est.mean_ms, est.prior_fit_ms);
+                fit.p05, fit.median, fit.min_relative, fit.judged, est.mean_ms, est.prior_fit_ms);
     std::fflush(stdout);
   }
   return 0;
 }
 
-double percentile(std::vector<double> v, double p) {
-  if (v.empty()) return 0;
-  std::sort(v.begin(), v.end());
-  return v[std::min(v.size() - 1, static_cast<size_t>(p * static_cast<double>(v.size())))];
-}
-
 int wrong_fits(const std::string& root, const std::vector<std::string>& days) {
   pipeline::DayOdometryConfig cfg;
+  cfg.min_relative_prior_fit = 0;  // wrong fits are made here, not met
+  const size_t stride = std::getenv("ROCTOMAP_PRIOR_STRIDE") ? std::stoul(std::getenv("ROCTOMAP_PRIOR_STRIDE")) : 0;
   const odometry::OdometryConfig& oc = cfg.odometry;
   odometry::RegistrationMap map(oc.voxel_size, oc.max_points_per_voxel);
   const data::ClassMap cm = data::default_semantickitti_class_map();
@@ -238,13 +251,17 @@ int wrong_fits(const std::string& root, const std::vector<std::string>& days) {
                              {0, 1.5}, {0, -1.5}, {0, 3}, {0, -3}};  // m along, across
   for (size_t d = 0; d < days.size(); ++d) {
     const data::SemanticKittiSequence seq = data::SemanticKittiSequence::open(root, days[d], cm);
+    if (d == 0 && stride > 0) {  // the first day from its own poses, every stride-th scan
+      pipeline::add_day_to_map(seq, days[d], map, stride);
+      continue;
+    }
     const odometry::RegistrationMap prior = map.first_days(map.days().size());
     const pipeline::DayOdometry est = pipeline::estimate_day_poses(seq, days[d], &map, cfg);
     if (prior.empty()) continue;
     const odometry::VoxelHashMap coverage = odometry::coverage_map(prior.points(), cfg.prior_fit.coverage_voxel);
     const odometry::VoxelHashMap* maps[1] = {&prior.voxels()};
     std::vector<Eigen::Vector3d> cropped, frame, source, buffer, normals;
-    std::vector<double> good, wrong, paired;
+    std::vector<double> good, wrong, paired, relative;
     size_t unjudged = 0;
     for (size_t i = 0; i < seq.size(); ++i) {
       odometry::crop_range(pipeline::scan_points(seq.scan(i)), oc.min_range, oc.max_range, cropped);
@@ -262,15 +279,18 @@ int wrong_fits(const std::string& root, const std::vector<std::string>& days) {
           const odometry::PriorFit f = odometry::prior_fit(frame, source, r.pose, prior.voxels(), coverage, cfg.prior_fit, normals);
           if (f.coverage() < cfg.min_prior_coverage) ++unjudged;
           wrong.push_back(f.fit());
+          relative.push_back(relative_fit(good, i, f.fit()));
           paired.push_back(double(r.correspondences) / double(source.size()));
         }
     }
-    std::printf("{\"bench\": \"wrong_fits\", \"day\": \"%s\", \"good_min\": %.3f, \"good_median\": %.3f, "
-                "\"wrong\": %zu, \"wrong_unjudged\": %zu, \"wrong_max\": %.3f, \"wrong_p99\": %.3f, "
-                "\"wrong_median\": %.3f, \"wrong_paired_median\": %.3f, \"threshold\": %.2f}\n",
-                days[d].c_str(), percentile(good, 0), percentile(good, 0.5), wrong.size(), unjudged,
-                percentile(wrong, 1), percentile(wrong, 0.99), percentile(wrong, 0.5), percentile(paired, 0.5),
-                cfg.min_prior_fit);
+    const FitSummary g = summarize_fits(good);
+    std::printf("{\"bench\": \"wrong_fits\", \"day\": \"%s\", \"prior_stride\": %zu, \"good_min\": %.3f, "
+                "\"good_median\": %.3f, \"good_min_relative\": %.3f, \"wrong\": %zu, \"wrong_unjudged\": %zu, "
+                "\"wrong_max\": %.3f, \"wrong_p99\": %.3f, \"wrong_median\": %.3f, \"wrong_max_relative\": %.3f, "
+                "\"wrong_p99_relative\": %.3f, \"wrong_paired_median\": %.3f}\n",
+                days[d].c_str(), stride, g.min, g.median, g.min_relative, wrong.size(), unjudged,
+                percentile(wrong, 1), percentile(wrong, 0.99), percentile(wrong, 0.5), percentile(relative, 1),
+                percentile(relative, 0.99), percentile(paired, 0.5));
     std::fflush(stdout);
   }
   return 0;

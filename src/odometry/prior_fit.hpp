@@ -7,9 +7,10 @@
 // map point within a few metres: among the 27 voxels of `coverage`, a copy of
 // the map in coarse voxels, so that a scan misplaced by metres is still
 // covered, while one beyond the old map's edge is not), and the fraction of
-// those within `inlier_distance` of the map is the fit. Measured on simulated
-// days (0.3 m): 0.87-0.98 at the registered poses, at most about 0.55 at the
-// local minima ICP finds from guesses 1-6.5 m off.
+// those within `inlier_distance` of the map is the fit. Measured (0.3 m):
+// 0.88-0.98 at the registered poses of simulated days, at least 0.86 on a
+// real KITTI drive, at most 0.55 at the wrong fits ICP finds from guesses
+// 1-6.5 m off (docs/DESIGN.md, "Drift inside the prior map").
 #include <Eigen/Core>
 #include <span>
 #include <vector>

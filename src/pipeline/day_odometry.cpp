@@ -32,8 +32,17 @@ std::string day_names(const odometry::RegistrationMap& map) {
   return s;
 }
 
-// DayOdometryConfig::min_prior_fit for scan i of an aligned day at its
-// registered pose: the fit appended to `fits` (NaN where not judged), a
+// The median of the fits judged so far (NaN: not judged); NaN when none.
+double median_fit(std::vector<double> fits) {
+  std::erase_if(fits, [](double f) { return std::isnan(f); });
+  if (fits.empty()) return std::nan("");
+  std::nth_element(fits.begin(), fits.begin() + fits.size() / 2, fits.end());
+  return fits[fits.size() / 2];
+}
+
+// The drift check (DayOdometryConfig::min_first_scan_prior_fit,
+// min_relative_prior_fit) for scan i of an aligned day at its registered
+// pose: the fit appended to `fits` (NaN where not judged), a
 // DayAlignmentError when it is too low.
 void check_prior_fit(const odometry::LidarOdometry& odom, const data::Pose& pose, const odometry::RegistrationMap& map,
                      const odometry::VoxelHashMap& coverage, const DayOdometryConfig& config, const std::string& where,
@@ -42,18 +51,21 @@ void check_prior_fit(const odometry::LidarOdometry& odom, const data::Pose& pose
   const odometry::PriorFit fit =
       odometry::prior_fit(odom.frame(), odom.source(), pose, map.voxels(), coverage, config.prior_fit, normals);
   const bool judged = fit.covered > 0 && fit.coverage() >= config.min_prior_coverage;
-  if (judged && fit.fit() < config.min_prior_fit) {
-    double lo = 1, hi = 0;
-    for (const double f : fits)
-      if (!std::isnan(f)) lo = std::min(lo, f), hi = std::max(hi, f);
-    throw DayAlignmentError(
-        where + ": day " + day + " drifted off the map of " + day_names(map) + " at scan " + std::to_string(i) +
-        ": only " + pct(fit.fit()) + " of its points above the ground lie within " +
-        num(config.prior_fit.inlier_distance) + " m of the map where the map covers them (at least " +
-        pct(config.min_prior_fit) + " needed" +
-        (hi > 0 ? "; the day's scans before it fit with " + pct(lo) + "-" + pct(hi) : std::string()) +
-        "); was part of the recording lost, or does the place differ from the earlier days?");
-  }
+  const std::string measured = pct(fit.fit()) + " of its points above the ground lie within " +
+                               num(config.prior_fit.inlier_distance) + " m of the map where the map covers them";
+  if (judged && i == 0 && fit.fit() < config.min_first_scan_prior_fit)
+    throw DayAlignmentError(where + ": day " + day + " does not align with the map of " + day_names(map) +
+                            ": after registration only " + measured + " (at least " +
+                            pct(config.min_first_scan_prior_fit) + " needed); does the day start where day " +
+                            map.days().back().name + " started?");
+  const double reference = median_fit(fits);
+  if (judged && !std::isnan(reference) && fit.fit() < config.min_relative_prior_fit * reference)
+    throw DayAlignmentError(where + ": day " + day + " drifted off the map of " + day_names(map) + " at scan " +
+                            std::to_string(i) + ": only " + measured + ", against " + pct(reference) +
+                            " for the day's scans before it (the median; at least " +
+                            pct(config.min_relative_prior_fit) +
+                            " of that needed); was part of the recording lost, or does the place differ from the "
+                            "earlier days?");
   fits.push_back(judged ? fit.fit() : std::nan(""));
 }
 

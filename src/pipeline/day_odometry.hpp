@@ -38,15 +38,22 @@ struct DayOdometryConfig {
   // Tracking: at least this fraction of each scan's points find a map point
   // (of its planar points in the point-to-plane warm-up, where only they take part).
   double min_correspondence_fraction = 0.3;
-  // Drift inside the previous days' map (an aligned day): at every scan, of
-  // its points above the ground that the map covers (odometry/prior_fit.hpp),
-  // at least min_prior_fit within prior_fit.inlier_distance of it. Scans where
-  // the map covers under min_prior_coverage of those points (a day going
-  // beyond the old map) are not judged. The tracking check above does not see
-  // such a drift: a scan metres off in a dense lot still pairs most of its
-  // points within the adaptive threshold.
+  // Drift inside the previous days' map (an aligned day): the fit of each
+  // scan's points above the ground to that map, where it covers them
+  // (odometry/prior_fit.hpp). The first scan, as registered, needs
+  // min_first_scan_prior_fit; every later one min_relative_prior_fit of the
+  // median fit of the day's scans before it. Relative, because the fit of
+  // good scans depends on how densely the old days were scanned (0.88-0.98
+  // from a map of scans 3.2 m apart, 0.60-0.86 from one of scans 25.6 m
+  // apart), while a scan that went off falls to at most 0.64 of the day's
+  // median whatever the density. Scans where the map covers under
+  // min_prior_coverage of their points (a day going beyond the old map) are
+  // not judged. The tracking check above does not see such a drift: a scan
+  // metres off in a dense lot still pairs most of its points within the
+  // adaptive threshold.
   odometry::PriorFitConfig prior_fit;
-  double min_prior_fit = 0.7;
+  double min_first_scan_prior_fit = 0.6;
+  double min_relative_prior_fit = 0.75;
   double min_prior_coverage = 0.5;
   // A day that defines the world frame (no map before it): its first scan is
   // registered once more at the end, to the map of the rest of the day, and

@@ -178,8 +178,8 @@ void copy_scans(const fs::path& dir, const std::string& from, const std::string&
 // lost from the recording. The constant-velocity guess is then 6.4 m behind,
 // ICP settles on a wrong fit and the day went on 6.8 m off (world ATE 7.8 m)
 // with 86 % of its first scan aligned and no refusal; the prior-map fit of
-// the scan after the gap is 0.3-0.5 against 0.9 before it. The same scans
-// without the gap are not refused.
+// the scan after the gap is 0.28 against a median of 0.94 before it. The
+// same scans without the gap are not refused, against a sparser map either.
 TEST_F(DayAlignment, ADayThatLosesPartOfItsRecordingAndDriftsInsideTheMapIsRefused) {
   testing::simulate_tiny_lot(path("lot"), 2, 80, 512);
   const fs::path lot = path("lot");
@@ -199,9 +199,12 @@ TEST_F(DayAlignment, ADayThatLosesPartOfItsRecordingAndDriftsInsideTheMapIsRefus
   for (size_t i = 0; i < mine.size(); ++i)
     worst = std::max(worst, (mine.pose(i).translation() - truth.pose(i).translation()).norm());
   EXPECT_LT(worst, 0.2);
+  // Nor against a map of every 8th scan of day 01 (25.6 m apart: good scans fit 0.60-0.86, not 0.88-0.98).
+  EXPECT_NO_THROW(prepare_day_poses(lot.string(), {"01", "03"}, path("sparse"), cm_, std::nullopt, 8,
+                                    DayOdometryConfig{}, false));
   // With the gap and the check off, the day is tracked on metres off (scan 10 of day 04 is scan 12 of day 02).
   DayOdometryConfig unchecked;
-  unchecked.min_prior_fit = 0;
+  unchecked.min_relative_prior_fit = 0;
   const DayPoses off = prepare_day_poses(lot.string(), {"01", "04"}, path("unchecked"), cm_, std::nullopt, 1,
                                          unchecked, false);
   const auto drifted = data::SemanticKittiSequence::open(lot.string(), "04", cm_, {off.pose_files.at("04")});
@@ -215,7 +218,8 @@ TEST_F(DayAlignment, ADayThatLosesPartOfItsRecordingAndDriftsInsideTheMapIsRefus
     const std::string msg = e.what();
     EXPECT_NE(msg.find((lot / "sequences" / "04").string()), std::string::npos) << msg;
     EXPECT_NE(msg.find("day 04 drifted off the map of day 01 at scan 10: only "), std::string::npos) << msg;
-    EXPECT_NE(msg.find("(at least 70% needed; the day's scans before it fit with "), std::string::npos) << msg;
+    EXPECT_NE(msg.find("for the day's scans before it (the median; at least 75% of that needed)"), std::string::npos)
+        << msg;
   }
   EXPECT_FALSE(fs::exists(fs::path(path("out")) / "poses" / "04" / "poses.txt"));
 }
