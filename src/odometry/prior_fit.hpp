@@ -8,9 +8,10 @@
 // the map in coarse voxels, so that a scan misplaced by metres is still
 // covered, while one beyond the old map's edge is not), and the fraction of
 // those within `inlier_distance` of the map is the fit. Measured (0.3 m):
-// 0.88-0.98 at the registered poses of simulated days, at least 0.86 on a
-// real KITTI drive, at most 0.55 at the wrong fits ICP finds from guesses
-// 1-6.5 m off (docs/DESIGN.md, "Drift inside the prior map").
+// 0.88-0.98 at the registered poses of simulated days against a map of scans
+// 3.2 m apart (0.60-0.86 when they are 25.6 m apart), at least 0.86 on a real
+// KITTI drive, at most 0.55 at the wrong fits ICP finds from guesses 1-6.5 m
+// off (docs/DESIGN.md, "Drift inside the prior map").
 #include <Eigen/Core>
 #include <span>
 #include <vector>

@@ -41,18 +41,20 @@ struct DayOdometryConfig {
   // Drift inside the previous days' map (an aligned day): the fit of each
   // scan's points above the ground to that map, where it covers them
   // (odometry/prior_fit.hpp). The first scan, as registered, needs
-  // min_first_scan_prior_fit; every later one min_relative_prior_fit of the
-  // median fit of the day's scans before it. Relative, because the fit of
+  // min_first_scan_prior_fit (a backstop for a gross misfit: no good scan fell
+  // under 0.60, wrong fits reached 0.55-0.68, their median 0.25-0.44); every
+  // later one min_relative_prior_fit of the median fit of the day's scans
+  // before it. Relative, because the fit of
   // good scans depends on how densely the old days were scanned (0.88-0.98
   // from a map of scans 3.2 m apart, 0.60-0.86 from one of scans 25.6 m
-  // apart), while a scan that went off falls to at most 0.64 of the day's
-  // median whatever the density. Scans where the map covers under
+  // apart), while a scan that went off falls to at most 0.71 of the day's
+  // median whatever the density (good scans: at least 0.86). Scans where the map covers under
   // min_prior_coverage of their points (a day going beyond the old map) are
   // not judged. The tracking check above does not see such a drift: a scan
   // metres off in a dense lot still pairs most of its points within the
   // adaptive threshold.
   odometry::PriorFitConfig prior_fit;
-  double min_first_scan_prior_fit = 0.6;
+  double min_first_scan_prior_fit = 0.5;
   double min_relative_prior_fit = 0.75;
   double min_prior_coverage = 0.5;
   // A day that defines the world frame (no map before it): its first scan is
