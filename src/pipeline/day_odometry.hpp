@@ -13,6 +13,7 @@
 
 #include "data/semantickitti.hpp"
 #include "odometry/lidar_odometry.hpp"
+#include "odometry/prior_fit.hpp"
 #include "odometry/registration_map.hpp"
 
 namespace roctomap::pipeline {
@@ -37,6 +38,25 @@ struct DayOdometryConfig {
   // Tracking: at least this fraction of each scan's points find a map point
   // (of its planar points in the point-to-plane warm-up, where only they take part).
   double min_correspondence_fraction = 0.3;
+  // Drift inside the previous days' map (an aligned day): the fit of each
+  // scan's points above the ground to that map, where it covers them
+  // (odometry/prior_fit.hpp). The first scan, as registered, needs
+  // min_first_scan_prior_fit (a backstop for a gross misfit: no good scan fell
+  // under 0.60, wrong fits reached 0.55-0.68, their median 0.25-0.44); every
+  // later one min_relative_prior_fit of the median fit of the day's scans
+  // before it. Relative, because the fit of
+  // good scans depends on how densely the old days were scanned (0.88-0.98
+  // from a map of scans 3.2 m apart, 0.60-0.86 from one of scans 25.6 m
+  // apart), while a scan that went off falls to at most 0.71 of the day's
+  // median whatever the density (good scans: at least 0.86). Scans where the map covers under
+  // min_prior_coverage of their points (a day going beyond the old map) are
+  // not judged. The tracking check above does not see such a drift: a scan
+  // metres off in a dense lot still pairs most of its points within the
+  // adaptive threshold.
+  odometry::PriorFitConfig prior_fit;
+  double min_first_scan_prior_fit = 0.5;
+  double min_relative_prior_fit = 0.75;
+  double min_prior_coverage = 0.5;
   // A day that defines the world frame (no map before it): its first scan is
   // registered once more at the end, to the map of the rest of the day, and
   // the day's poses are turned so that it stays at `start`. While the map is
@@ -52,7 +72,9 @@ struct DayOdometry {
   bool reanchored = false;        // DayOdometryConfig::reanchor_first_scan was applied
   double first_scan_inliers = 0;  // fraction, when aligned
   double first_scan_rms = 0;      // m, when aligned
+  std::vector<double> prior_fit;  // per scan, when aligned: PriorFit::fit(), NaN where not judged
   double mean_ms = 0;             // odometry per scan
+  double prior_fit_ms = 0;        // the prior-map fit check per scan (with the coverage map's share)
 };
 
 // One scan's points as doubles (finite ones).
