@@ -224,6 +224,35 @@ TEST_F(DayAlignment, ADayThatLosesPartOfItsRecordingAndDriftsInsideTheMapIsRefus
   EXPECT_FALSE(fs::exists(fs::path(path("out")) / "poses" / "04" / "poses.txt"));
 }
 
+// The first scan's backstop (min_first_scan_prior_fit): a day whose first
+// scan fits the earlier days' map worse than asked is refused before its
+// poses are written. Asked for more than any fit can be (a fit is a share of
+// points), the good day of the test above is refused at its first scan; the
+// default lets it through.
+TEST_F(DayAlignment, AFirstScanThatFitsThePriorMapTooLittleIsRefused) {
+  testing::simulate_tiny_lot(path("lot"), 2, 80, 512);
+  const fs::path lot = path("lot");
+  std::vector<size_t> first;
+  for (size_t i = 0; i < 6; ++i) first.push_back(i);
+  copy_scans(lot, "02", "03", first);
+  DayOdometryConfig strict;
+  strict.min_first_scan_prior_fit = 1.01;
+  try {
+    prepare_day_poses(lot.string(), {"01", "03"}, path("strict"), cm_, std::nullopt, 1, strict, false);
+    ADD_FAILURE() << "no DayAlignmentError";
+  } catch (const DayAlignmentError& e) {
+    const std::string msg = e.what();
+    EXPECT_NE(msg.find((lot / "sequences" / "03").string()), std::string::npos) << msg;
+    EXPECT_NE(msg.find("day 03 does not align with the map of day 01: after registration only "), std::string::npos)
+        << msg;
+    EXPECT_NE(msg.find("(at least 101% needed); does the day start where day 01 started?"), std::string::npos) << msg;
+  }
+  EXPECT_FALSE(fs::exists(fs::path(path("strict")) / "poses" / "03" / "poses.txt"));
+  const DayPoses good = prepare_day_poses(lot.string(), {"01", "03"}, path("out"), cm_, std::nullopt, 1,
+                                          DayOdometryConfig{}, false);
+  EXPECT_TRUE(fs::exists(good.pose_files.at("03")));
+}
+
 TEST_F(DayAlignment, RegistrationMapRoundTripsInsideAMapFileAndOldFilesHaveNone) {
   odometry::RegistrationMap map(1.0, 5);
   data::Pose start = data::Pose::Identity();
