@@ -57,7 +57,11 @@ std::vector<StageTime> run_experiment(const ExperimentConfig& c) {
   const std::vector<std::string> train_days = data::parse_day_list(c.train_days, available);
   const std::vector<std::string> test_days = data::parse_day_list(c.test_days, available);
   // 1b. Poses withheld: the test days mapped on estimated poses.
-  const auto [map_root, map_fp] = estimated_poses(c, root, data_fp, available, times);
+  // (Named members, not a structured binding: clang before 16 does not let a
+  // lambda capture one.)
+  const std::pair<std::string, json> map_data = estimated_poses(c, root, data_fp, available, times);
+  const std::string& map_root = map_data.first;
+  const json& map_fp = map_data.second;
 
   // 2. Detector pretraining (KITTI or simulated objects)
   const std::string pre_dir = sub("detector_pretrain");
