@@ -17,11 +17,20 @@
 //                        and the batch plan for torch_bench.py; --pool P the
 //                        length-bucketing pool (0: none); --padded the padded
 //                        segments instead of the packed ones
+//   detector_train_epoch one epoch of train_detector (40 mini-batches of 32
+//                        simulated clusters of up to 512 points, augmented,
+//                        Adam, a checkpoint) with the training's own thread
+//                        choice when --adaptive is given (bench/run.sh's
+//                        train_loaded rows run it beside a busy process)
+//   --adaptive           fusion_train_epoch and detector_train_epoch choose
+//                        each step's thread count (up to T) as the trainings
+//                        do by default; otherwise every step runs T threads
 //
 // Each run is timed on its own; the median of the timed runs is reported. The
 // peak RSS (getrusage) is the whole process's, so one row per process.
 #include <omp.h>
 #include <sys/resource.h>
+#include <unistd.h>
 
 #include <Eigen/Core>
 #include <algorithm>
@@ -29,6 +38,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <filesystem>
 #include <functional>
 #include <stdexcept>
 #include <string>
@@ -40,6 +50,8 @@
 #include "nn/models/fusion_lstm.hpp"
 #include "nn/models/pointnet.hpp"
 #include "nn/optim.hpp"
+#include "train/detector_training.hpp"
+#include "train/synthetic_objects.hpp"
 
 namespace nn = roctomap::nn;
 
@@ -144,8 +156,9 @@ double sgemm_gflops() {
                "bench_engine: %s\n"
                "usage: bench_engine --row NAME --threads T [--warmup W] [--reps R]\n"
                "       [--observations FILE] [--sequences-out FILE] [--pool P] [--padded]  (fusion_train_epoch)\n"
+               "       [--adaptive]  (fusion_train_epoch, detector_train_epoch)\n"
                "rows: sgemm_1024 pointnet_train_step pointnet_infer_scan lstm_train_step lstm_infer_cells\n"
-               "      fusion_train_epoch\n",
+               "      fusion_train_epoch detector_train_epoch\n",
                msg);
   std::exit(2);
 }
@@ -156,7 +169,7 @@ int main(int argc, char** argv) {
   roctomap::core::set_adaptive_threads(false);  // rows run at the thread count they name
   std::string row;
   int threads = 0, warmup = -1, reps = -1, pool = -1;
-  bool padded = false;
+  bool padded = false, adaptive = false;
   std::string observations, sequences_out;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
@@ -172,10 +185,15 @@ int main(int argc, char** argv) {
     else if (a == "--sequences-out") sequences_out = value();
     else if (a == "--pool") pool = std::stoi(value());
     else if (a == "--padded") padded = true;
+    else if (a == "--adaptive") adaptive = true;
     else if (a == "-h" || a == "--help") usage("help");
     else usage(("unknown argument " + a).c_str());
   }
   if (row.empty()) usage("--row is required");
+  if (adaptive && row != "fusion_train_epoch" && row != "detector_train_epoch")
+    usage("--adaptive applies to fusion_train_epoch and detector_train_epoch");
+  // The trainings' configs take their thread choice from this switch.
+  roctomap::core::set_adaptive_threads(adaptive);
   // The driver sets OMP_NUM_THREADS=T; --threads makes it explicit. Eigen's
   // products follow OpenMP's thread count.
   if (threads > 0) omp_set_num_threads(threads);
@@ -193,6 +211,9 @@ int main(int argc, char** argv) {
   nn::Lstm::State state;
   nn::Tape tape;
   std::unique_ptr<fusion_bench::Row, fusion_bench::RowDeleter> fusion_row;
+  std::vector<roctomap::ObjectSample> objects;
+  roctomap::DetectorTrainConfig detector_cfg;
+  std::filesystem::path scratch;
 
   if (row == "sgemm_1024") {
     const int64_t n = kGemmN;
@@ -274,6 +295,21 @@ int main(int argc, char** argv) {
     w.run = [&] { fusion_bench::run_epoch(*fusion_row); };
     w.warmup = 1;
     w.reps = 3;
+  } else if (row == "detector_train_epoch") {
+    objects = roctomap::simulate_object_set(64, roctomap::SyntheticObjectConfig{}, /*seed=*/7);
+    scratch = std::filesystem::temp_directory_path() / ("bench_detector_train_" + std::to_string(getpid()));
+    detector_cfg.epochs = 1;
+    detector_cfg.progress = false;
+    detector_cfg.out_dir = scratch.string();
+    w.run = [&] {
+      nn::ParamStore det_store;
+      nn::PointNet model(det_store);
+      nn::Rng init(3);
+      model.init(init);
+      roctomap::train_detector(model, objects, {}, detector_cfg);
+    };
+    w.warmup = 1;
+    w.reps = 3;
   } else {
     usage(("unknown row " + row).c_str());
   }
@@ -287,6 +323,7 @@ int main(int argc, char** argv) {
     w.run();
     times.push_back(now_ms() - t0);
   }
+  if (!scratch.empty()) std::filesystem::remove_all(scratch);
   std::vector<double> sorted = times;
   std::sort(sorted.begin(), sorted.end());
   const double median = median_of(times);

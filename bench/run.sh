@@ -13,7 +13,7 @@ here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 build_dir=build
 json=0
 threads="1 2"
-all_rows="pointnet_train_step pointnet_infer_scan lstm_train_step lstm_infer_cells fusion_train_epoch map_insert_scan map_scan_end_to_end map_scan_loaded odometry_scan"
+all_rows="pointnet_train_step pointnet_infer_scan lstm_train_step lstm_infer_cells fusion_train_epoch map_insert_scan map_scan_end_to_end map_scan_loaded odometry_scan train_loaded"
 rows="$all_rows"
 precision_args=()
 python=/usr/bin/python3  # Debian's python3-torch is installed for the system interpreter
@@ -42,7 +42,7 @@ engine_rows=""
 mapping_rows=""
 for row in $rows; do
   case "$row" in
-    map_*|odometry_*) mapping_rows="$mapping_rows $row" ;;
+    map_*|odometry_*|train_loaded) mapping_rows="$mapping_rows $row" ;;
     *) engine_rows="$engine_rows $row" ;;
   esac
 done
@@ -54,7 +54,7 @@ if [[ -n "$mapping_rows" && ! -x "$bench_mapping" ]]; then
   echo "  cmake -S . -B $build_dir -DCMAKE_BUILD_TYPE=Release && cmake --build $build_dir --target bench_mapping" >&2
   exit 1
 fi
-if [[ -n "$engine_rows" && ! -x "$bench" ]]; then
+if [[ ( -n "$engine_rows" || " $mapping_rows " == *" train_loaded "* ) && ! -x "$bench" ]]; then
   echo "run.sh: $bench not found. Build it first:" >&2
   echo "  cmake -S . -B $build_dir -DCMAKE_BUILD_TYPE=Release && cmake --build $build_dir --target bench_engine" >&2
   exit 1
@@ -113,7 +113,7 @@ for t in $threads; do
   done
   # Mapping rows: one process each, the reference (plain OctoMap, PCL) inside it.
   for row in $mapping_rows; do
-    [[ "$row" == map_scan_loaded ]] && continue
+    [[ "$row" == map_scan_loaded || "$row" == train_loaded ]] && continue
     echo "run.sh: $row, $t thread(s) ..." >&2
     extra=()
     [[ "$row" == map_scan_end_to_end ]] && extra=("${precision_args[@]}")
@@ -134,6 +134,25 @@ if [[ " $mapping_rows " == *" map_scan_loaded "* ]]; then
     set -- $mode
     OMP_NUM_THREADS="$2" "$bench_mapping" --row map_scan_end_to_end --threads "$2" --scans 60 ${3:-} |
       sed "s/\"bench\": \"map_scan_end_to_end\"/\"bench\": \"map_scan_loaded\", \"mode\": \"$1\"/" >>"$results/mapping.jsonl"
+  done
+  kill $busy 2>/dev/null || true
+fi
+
+# Both trainings beside one busy process: one epoch of each (bench_engine's
+# detector_train_epoch and fusion_train_epoch; medians of 3 epochs) with the
+# default (thread count chosen per step), all cores fixed and one thread fixed.
+if [[ " $mapping_rows " == *" train_loaded "* ]]; then
+  cores=$(nproc)
+  echo "run.sh: train_loaded (one busy process beside us) ..." >&2
+  yes >/dev/null &
+  busy=$!
+  trap 'kill $busy 2>/dev/null; rm -rf "$results"' EXIT
+  for row in detector_train_epoch fusion_train_epoch; do
+    for mode in "adaptive $cores --adaptive" "fixed $cores" "fixed 1"; do
+      set -- $mode
+      OMP_NUM_THREADS="$2" "$bench" --row "$row" --threads "$2" ${3:-} 2>/dev/null |
+        sed "s/\"bench\": \"$row\"/\"bench\": \"train_loaded\", \"row\": \"$row\", \"mode\": \"$1\"/" >>"$results/mapping.jsonl"
+    done
   done
   kill $busy 2>/dev/null || true
 fi
@@ -192,6 +211,14 @@ def print_mapping():
             print(f"| map_scan_loaded, {what}, one busy process (reference: 1 thread fixed) | {t} | "
                   f"{r['mean_ms']:.1f} | {one['mean_ms']:.1f} | {r['mean_ms'] / one['mean_ms']:.2f} | "
                   f"means over {r['scans']} scans{extra} |")
+    trained = {(r["row"], r["mode"], r["threads"]): r for r in mapping if r["bench"] == "train_loaded"}
+    for (row, mode, t), r in trained.items():
+        if (mode, t) == ("fixed", 1):
+            continue
+        one = trained[(row, "fixed", 1)]
+        what = "default (chosen per step)" if mode == "adaptive" else f"{t} threads fixed"
+        print(f"| train_loaded {row}, {what}, one busy process (reference: 1 thread fixed) | {t} | "
+              f"{r['ms']:.1f} | {one['ms']:.1f} | {r['ms'] / one['ms']:.2f} | medians of {r['reps']} epochs |")
 
 
 if not ours:

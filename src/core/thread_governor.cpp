@@ -9,8 +9,10 @@ namespace roctomap::core {
 
 ThreadGovernor::ThreadGovernor(const ThreadGovernorConfig& config) : config_(config) {
   if (config.max_threads < 1) throw std::invalid_argument("ThreadGovernor: max_threads must be at least 1");
-  if (config.probe_units < 1 || config.first_interval < 1 || config.max_interval < config.first_interval)
-    throw std::invalid_argument("ThreadGovernor: probe_units, first_interval >= 1 and max_interval >= first_interval");
+  if (config.probe_units < 1 || config.first_interval < 1 || config.max_interval < config.first_interval ||
+      !(config.min_window_s >= 0))
+    throw std::invalid_argument(
+        "ThreadGovernor: probe_units, first_interval >= 1, max_interval >= first_interval, min_window_s >= 0");
   for (int t = config.max_threads; t >= 1; t /= 2) candidates_.push_back(t);
   if (candidates_.back() != 1) candidates_.push_back(1);
   mean_.assign(candidates_.size(), -1.0);
@@ -42,14 +44,23 @@ size_t ThreadGovernor::next_probe() const {
   return p;
 }
 
-void ThreadGovernor::record(double seconds) {
+void ThreadGovernor::record(double unit_seconds, double work) {
+  window_s_ += unit_seconds;
+  window_work_ += work;
+  if (window_s_ < config_.min_window_s) return;
+  const double seconds = window_s_ / std::max(window_work_, 1e-12);
+  window_s_ = window_work_ = 0;
   const size_t i = current_;
   mean_[i] = mean_[i] < 0 ? seconds : (1 - config_.smoothing) * mean_[i] + config_.smoothing * seconds;
   ++units_[i];
   if (candidates_.size() == 1) return;
 
   if (probe_left_ > 0) {
-    if (--probe_left_ > 0) return;
+    // A probe that is clearly slower than the chosen count ends after its
+    // first unit: under load a second slow unit only costs time.
+    const bool clearly_slower = mean_[chosen_] >= 0 && seconds > config_.slowdown * mean_[chosen_];
+    if (--probe_left_ > 0 && !clearly_slower) return;
+    probe_left_ = 0;
     const size_t b = best();
     const bool confirmed = b == chosen_;
     interval_ = confirmed ? std::min(std::max(2 * interval_, config_.first_interval), config_.max_interval)
@@ -89,7 +100,7 @@ GovernedThreads::Unit::Unit(GovernedThreads& run, double work) : governor_(run.g
 GovernedThreads::Unit::~Unit() {
   if (!governor_) return;
   const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0_).count();
-  governor_->record(s / std::max(work_, 1e-12));
+  governor_->record(s, work_);
 }
 
 namespace {

@@ -10,6 +10,8 @@
 // that doubles each time a probe confirms the choice, or at once when the
 // chosen count becomes clearly slower or faster than when it was chosen. A
 // probe measures its count anew (its old mean may be from another load).
+// Short units are measured in windows of at least min_window_s; the
+// intervals and probes below count windows (a long unit is a window alone).
 //
 // It only decides; the caller applies the count (omp_set_num_threads). Every
 // parallel loop of the project gives the same bits for every thread count,
@@ -24,11 +26,17 @@ namespace roctomap::core {
 
 struct ThreadGovernorConfig {
   int max_threads = 1;        // the largest count (what the user allowed)
-  int probe_units = 2;        // units run at a probed count
+  int probe_units = 2;        // units run at a probed count (one if its first is slower by `slowdown`)
   int first_interval = 16;    // units between probes, at first and after a switch
   int max_interval = 256;     // the interval doubles up to this on confirmation
   double smoothing = 0.3;     // weight of a new time in a count's running mean
   double slowdown = 1.3;      // probe at once when the chosen count's mean moves from its mean at choice by this factor
+  // Units shorter than this are measured together: consecutive units at one
+  // count form a window until they last min_window_s, and the window's time
+  // per work is what the means take. A 1 ms training segment's time says
+  // little (a time slice lost to another process is several of them);
+  // windows of 30 ms do (a paper-preset scan is a window of its own).
+  double min_window_s = 0.03;
 };
 
 class ThreadGovernor {
@@ -37,14 +45,16 @@ class ThreadGovernor {
 
   // The count to run the next unit with.
   int threads() const { return candidates_[current_]; }
-  // The time of the unit just run with threads().
-  void record(double seconds);
+  // The time of the unit just run with threads(), and its work (the time
+  // compared is seconds per work, over a window of units; see min_window_s).
+  void record(double seconds, double work = 1.0);
 
   const std::vector<int>& candidates() const { return candidates_; }
   // Running mean of the seconds per unit at `threads`, or a negative number
   // when no unit ran with that count yet.
   double mean_seconds(int threads) const;
-  // Units run at each candidate (same order as candidates()).
+  // Windows measured at each candidate (same order as candidates()); a
+  // window is one unit when units last min_window_s or more.
   const std::vector<int64_t>& units() const { return units_; }
 
  private:
@@ -61,6 +71,7 @@ class ThreadGovernor {
   int probe_left_ = 0;       // units left in the current probe (0: not probing)
   int since_probe_ = 0;
   int interval_;
+  double window_s_ = 0, window_work_ = 0;  // the window being measured
 };
 
 // A run of units under a governor: each Unit sets OpenMP's thread count

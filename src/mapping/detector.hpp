@@ -23,8 +23,9 @@ struct DetectorConfig {
   ClusterConfig cluster;
   // Network input per cluster: at most this many points, taken at an even
   // stride (deterministic); the pooled feature barely changes and a 20,000
-  // point wall costs as much as a car. 0: all points.
-  int max_points_per_cluster = 512;
+  // point wall costs as much as a car. 0: all points. 64 keeps a paper-preset
+  // scan within 50 ms (docs/DESIGN.md, "The network's input cap").
+  int max_points_per_cluster = 64;
   // The background observation's class probabilities: background gets this,
   // the other classes share the rest evenly.
   float unclustered_background_prob = 0.97f;

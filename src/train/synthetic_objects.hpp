@@ -19,7 +19,10 @@ struct SyntheticObjectConfig {
   float min_range = 4.0f;   // m, sensor to object centre
   float max_range = 30.0f;
   float range_noise = 0.02f;  // m, std-dev along the ray
-  int max_points = 512;       // per cluster (random subset beyond)
+  // Per cluster (a random subset beyond): the detector's input cap
+  // (mapping::DetectorConfig::max_points_per_cluster), so training sees what
+  // the mapper feeds the network.
+  int max_points = 64;
   int min_points = 24;
 };
 

@@ -2,6 +2,7 @@
 // is, finds out when that changes, and spends few units on probing.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <functional>
 
 #include "core/thread_governor.hpp"
@@ -63,6 +64,25 @@ TEST(ThreadGovernor, LoadedMachineRunsOneThread) {
   EXPECT_LT(total / 1000, 1.02 * 0.103);
 }
 
+// Under steady load a probe of two threads is clearly slower after its first
+// unit and ends there: two units at the start, then one per probe (at 16, 32,
+// ..., 256 units apart), so 1000 units cost within 0.5 % of one thread fixed.
+TEST(ThreadGovernor, AClearlySlowerProbeEndsAfterOneUnit) {
+  ThreadGovernor g({.max_threads = 2});
+  double total = 0;
+  const auto ran = run(g, 1000, [&total](int, int t) {
+    const double s = t == 2 ? 0.160 : 0.103;
+    total += s;
+    return s;
+  });
+  EXPECT_EQ(ran[0], 2 + 6);  // the first two units, then six one-unit probes
+  EXPECT_LT(total / 1000, 1.005 * 0.103);
+  // A probe that is slower by less than the factor runs both its units.
+  ThreadGovernor h({.max_threads = 2});
+  const auto close = run(h, 1000, [](int, int t) { return t == 2 ? 0.110 : 0.103; });
+  EXPECT_EQ(close[0], 2 + 2 * 6);
+}
+
 // The load comes and goes: the governor follows within a few tens of units.
 TEST(ThreadGovernor, FollowsALoadThatComesAndGoes) {
   ThreadGovernor g({.max_threads = 2});
@@ -94,6 +114,45 @@ TEST(ThreadGovernor, NoisyTimesKeepTheFasterCount) {
   };
   const auto ran = run(g, 2000, [&](int, int t) { return (t == 2 ? 0.080 : 0.100) * noise(); });
   EXPECT_GE(ran[0], 1800);
+}
+
+// Short units of unequal work (training segments of 1-50 rows, about 1 ms
+// each, with a fixed cost per unit) whose times vary by +-30 %, and under
+// load two threads lose a time slice in one unit of ten: measured per unit,
+// their times per work say little; in 30 ms windows the governor keeps one
+// thread under load and two when idle for nearly every unit.
+TEST(ThreadGovernor, ShortNoisyUnitsAreMeasuredInWindows) {
+  uint64_t state = 777;
+  auto uniform = [&state]() {
+    state = state * 6364136223846793005ull + 1442695040888963407ull;
+    return static_cast<double>(state >> 11) / static_cast<double>(1ull << 53);
+  };
+  auto run_units = [&](ThreadGovernor& g, int units, bool loaded, int64_t* at_two) {
+    double total = 0;
+    for (int u = 0; u < units; ++u) {
+      const double work = 1 + std::floor(50 * uniform());     // rows in the segment
+      const double per = loaded ? (g.threads() == 2 ? 3.4e-5 : 2.0e-5) : (g.threads() == 2 ? 1.2e-5 : 2.0e-5);
+      double s = (2e-4 + per * work) * (0.7 + 0.6 * uniform());  // a fixed cost per unit (the optimizer step)
+      if (loaded && g.threads() == 2 && uniform() < 0.1) s += 4e-3;  // a time slice lost
+      if (g.threads() == 2) ++*at_two;
+      total += s;
+      g.record(s, work);
+    }
+    return total;
+  };
+  ThreadGovernor loaded({.max_threads = 2});
+  int64_t two = 0;
+  run_units(loaded, 20000, true, &two);
+  EXPECT_LT(two, 20000 / 50) << "under load: two threads for under 2 % of the units";
+  ThreadGovernor idle({.max_threads = 2});
+  two = 0;
+  run_units(idle, 20000, false, &two);
+  EXPECT_GT(two, 20000 - 20000 / 50) << "idle: two threads for over 98 % of the units";
+  // Measured per unit (no window), the same loaded units probe far more often.
+  ThreadGovernor unwindowed({.max_threads = 2, .min_window_s = 0});
+  int64_t two_unwindowed = 0;
+  run_units(unwindowed, 20000, true, &two_unwindowed);
+  EXPECT_GT(two_unwindowed, 2 * (20000 / 50));
 }
 
 }  // namespace

@@ -111,7 +111,7 @@ TEST_F(BundleTest, DefaultConfigIsThePapers) {
   EXPECT_EQ(b.config.occupancy.resolution, 0.4);
   const nlohmann::json j = pipeline_config_json(b.config);
   EXPECT_EQ(j["map"]["retention_s"].get<double>(), 300.0);
-  EXPECT_EQ(j["detector"]["max_points_per_cluster"].get<int>(), 512);
+  EXPECT_EQ(j["detector"]["max_points_per_cluster"].get<int>(), 64);
   nlohmann::json missing = j;
   missing["detector"]["ground"].erase("max_step");
   try {

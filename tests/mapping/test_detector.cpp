@@ -73,7 +73,7 @@ TEST(Detector, ClusterProbabilitiesAreThoseOfTheClusterAlone) {
     float sum = 0;
     for (int c = 0; c < kNumClasses; ++c) sum += d.probs.data()[s * kNumClasses + c];
     EXPECT_NEAR(sum, 1.0f, 1e-5f);
-    strided = strided || d.clusters[s].indices.size() > 512;
+    strided = strided || d.clusters[s].indices.size() > static_cast<size_t>(det.config().max_points_per_cluster);
   }
   EXPECT_TRUE(strided) << "the wall should exceed max_points_per_cluster";
   EXPECT_GE(d.timings.ground_ms, 0);

@@ -1,7 +1,7 @@
 """Detector.detect on simulated scans, against PyTorch; bad input raises clear errors.
 
 Reference: tools/load_bundle.py's PyTorch PointNet on the bundle of the
-same weights, fed each cluster's network points (every point, or 512 at an
+same weights, fed each cluster's network points (every point, or 64 at an
 even stride) centred on their mean; probabilities and features must agree
 to a relative error of 1e-4. Errors must carry the command line's message.
 """
@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-MAX_POINTS = 512  # DetectorConfig::max_points_per_cluster
+MAX_POINTS = 64  # DetectorConfig::max_points_per_cluster
 
 
 @pytest.fixture(scope="module")

@@ -11,11 +11,13 @@
 #include "common/temp_dir_test.hpp"
 #include "data/semantickitti.hpp"
 #include "mapping/clustering.hpp"
+#include "mapping/detector.hpp"
 #include "mapping/ground.hpp"
 #include "sim/simulate.hpp"
 #include "core/classes.hpp"
 #include "train/detector_eval.hpp"
 #include "train/mapping_samples.hpp"
+#include "train/synthetic_objects.hpp"
 #include "common/sim_testing.hpp"
 
 namespace fs = std::filesystem;
@@ -57,8 +59,9 @@ Reference reference_samples(const std::string& root, const std::vector<std::stri
         if (y == kIgnoreLabel) continue;
         ObjectSample s;
         s.label = y;
-        // At most 512 points at an even stride.
-        const size_t n = c.indices.size(), m = std::min<size_t>(n, 512);
+        // At most the detector's input cap, at an even stride.
+        const size_t n = c.indices.size(),
+                     m = std::min<size_t>(n, static_cast<size_t>(mapping::DetectorConfig{}.max_points_per_cluster));
         for (size_t k = 0; k < m; ++k) {
           const int32_t p = c.indices[k * n / m];
           s.points.insert(s.points.end(), {scan.xyz[3 * p], scan.xyz[3 * p + 1], scan.xyz[3 * p + 2]});
@@ -183,4 +186,23 @@ TEST_F(MappingSamples, DayWithoutLabelsIsRefused) {
   fs::remove_all(fs::path(path("lot")) / "sequences" / "02" / "labels");
   roctomap::testing::expect_data_error(
       [&] { mapping_cluster_samples(path("lot"), {"01", "02"}, MappingSampleConfig{}); }, "02/labels", "missing");
+}
+
+// Training sees what the mapper feeds the network: the training clusters'
+// cap is the detector's input cap, and a simulated wall larger than the cap
+// is cut to it.
+TEST(TrainingCap, TrainingClustersAreCutToTheDetectorsInputCap) {
+  const int cap = mapping::DetectorConfig{}.max_points_per_cluster;
+  ASSERT_GT(cap, 0);
+  EXPECT_EQ(SyntheticObjectConfig{}.max_points, cap);
+  SyntheticObjectConfig cfg;
+  cfg.min_range = cfg.max_range = 5.0f;  // near: many points
+  nn::Rng rng(3);
+  bool cut = false;
+  for (int i = 0; i < 20; ++i) {
+    const ObjectSample s = simulate_object(kBackground, cfg, rng);
+    EXPECT_LE(static_cast<int>(s.points.size() / 3), cap);
+    cut = cut || static_cast<int>(s.points.size() / 3) == cap;
+  }
+  EXPECT_TRUE(cut) << "near background clusters should reach the cap";
 }
