@@ -17,9 +17,9 @@
 //                        and the batch plan for torch_bench.py; --pool P the
 //                        length-bucketing pool (0: none); --padded the padded
 //                        segments instead of the packed ones
-//   detector_train_epoch one epoch of train_detector (40 mini-batches of 32
-//                        simulated clusters of up to 512 points, augmented,
-//                        Adam, a checkpoint) with the training's own thread
+//   detector_train_epoch an epoch of train_detector (40 mini-batches of 32
+//                        simulated clusters of up to 64 points, augmented,
+//                        Adam, a checkpoint), the epochs of one run, with the training's own thread
 //                        choice when --adaptive is given (bench/run.sh's
 //                        train_loaded rows run it beside a busy process)
 //   --adaptive           fusion_train_epoch and detector_train_epoch choose
@@ -113,6 +113,8 @@ std::vector<int32_t> random_targets(int64_t n, nn::Rng& rng) {
 
 struct Workload {
   std::function<void()> run;
+  // Instead of run: one run of that many epochs, returning each epoch's ms.
+  std::function<std::vector<double>(int)> epochs;
   double flops = 0;  // per run; 0 when not counted
   int warmup = 3, reps = 10;
   std::string note;
@@ -298,15 +300,20 @@ int main(int argc, char** argv) {
   } else if (row == "detector_train_epoch") {
     objects = roctomap::simulate_object_set(64, roctomap::SyntheticObjectConfig{}, /*seed=*/7);
     scratch = std::filesystem::temp_directory_path() / ("bench_detector_train_" + std::to_string(getpid()));
-    detector_cfg.epochs = 1;
     detector_cfg.progress = false;
     detector_cfg.out_dir = scratch.string();
-    w.run = [&] {
+    // One run of warmup + reps epochs (the thread choice carries over from
+    // epoch to epoch as in a real training); the times are its epochs'.
+    w.epochs = [&](int epochs) {
       nn::ParamStore det_store;
       nn::PointNet model(det_store);
       nn::Rng init(3);
       model.init(init);
-      roctomap::train_detector(model, objects, {}, detector_cfg);
+      detector_cfg.epochs = epochs;
+      std::vector<double> ms;
+      for (const roctomap::DetectorEpoch& e : roctomap::train_detector(model, objects, {}, detector_cfg))
+        ms.push_back(1000.0 * e.seconds);
+      return ms;
     };
     w.warmup = 1;
     w.reps = 3;
@@ -316,13 +323,19 @@ int main(int argc, char** argv) {
   if (warmup >= 0) w.warmup = warmup;
   if (reps > 0) w.reps = reps;
 
-  for (int i = 0; i < w.warmup; ++i) w.run();
   std::vector<double> times;
-  for (int i = 0; i < w.reps; ++i) {
-    const double t0 = now_ms();
-    w.run();
-    times.push_back(now_ms() - t0);
+  if (w.epochs) {
+    const std::vector<double> all = w.epochs(w.warmup + w.reps);
+    times.assign(all.begin() + std::min<size_t>(all.size(), w.warmup), all.end());
+  } else {
+    for (int i = 0; i < w.warmup; ++i) w.run();
+    for (int i = 0; i < w.reps; ++i) {
+      const double t0 = now_ms();
+      w.run();
+      times.push_back(now_ms() - t0);
+    }
   }
+  if (times.empty()) usage("no timed runs");
   if (!scratch.empty()) std::filesystem::remove_all(scratch);
   std::vector<double> sorted = times;
   std::sort(sorted.begin(), sorted.end());

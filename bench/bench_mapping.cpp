@@ -241,6 +241,11 @@ void map_scan_end_to_end(int threads, int count, mapping::StatePrecision precisi
   }
   const double rss = peak_rss_mib();
   omp_set_num_threads(threads);
+  if (adaptive) {  // the governor's choices, scan by scan (stderr)
+    std::fprintf(stderr, "map_scan_end_to_end --adaptive: threads (ms) per scan:");
+    for (size_t i = 0; i < used.size(); ++i) std::fprintf(stderr, " %d (%.0f)", used[i], total[i]);
+    std::fprintf(stderr, "\n");
+  }
   double mean_ms = 0, one_thread_scans = 0;
   for (size_t i = 0; i < total.size(); ++i) mean_ms += total[i] / total.size(), one_thread_scans += used[i] == 1;
   std::printf(

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cstdio>
 #include <fstream>
+#include <optional>
 #include <stdexcept>
 #include <vector>
 
@@ -23,6 +24,9 @@ struct Row {
   nn::ParamStore store;
   std::unique_ptr<nn::FusionLstm> model;
   std::unique_ptr<nn::Adam> adam;
+  // The thread choice across the row's epochs, as train_fusion keeps it
+  // across a run's (made after cfg, on the first epoch).
+  std::optional<roctomap::core::GovernedThreads> threads;
 };
 void RowDeleter::operator()(Row* r) const { delete r; }
 
@@ -129,7 +133,8 @@ std::unique_ptr<Row, RowDeleter> make_row(const std::string& observations, const
 }
 
 int64_t run_epoch(Row& r) {
-  return roctomap::train_fusion_epoch(*r.model, *r.adam, r.set, r.batches, r.cfg).observed;
+  if (!r.threads) r.threads.emplace(r.cfg.adaptive_threads);
+  return roctomap::train_fusion_epoch(*r.model, *r.adam, r.set, r.batches, r.cfg, nullptr, &*r.threads).observed;
 }
 
 std::string describe(const Row& r) {

@@ -123,7 +123,8 @@ done
 
 # A shared computer: the end-to-end scan while one other process keeps a core
 # busy, with the default (thread count chosen per scan, up to all cores), all
-# cores fixed, and one thread fixed; means over 60 scans, probes included.
+# cores fixed, and one thread fixed; means over 300 scans (half a minute of a
+# day; the governor's probes and start included).
 if [[ " $mapping_rows " == *" map_scan_loaded "* ]]; then
   cores=$(nproc)
   echo "run.sh: map_scan_loaded (one busy process beside us) ..." >&2
@@ -132,14 +133,15 @@ if [[ " $mapping_rows " == *" map_scan_loaded "* ]]; then
   trap 'kill $busy 2>/dev/null; rm -rf "$results"' EXIT
   for mode in "adaptive $cores --adaptive" "fixed $cores" "fixed 1"; do
     set -- $mode
-    OMP_NUM_THREADS="$2" "$bench_mapping" --row map_scan_end_to_end --threads "$2" --scans 60 ${3:-} |
+    OMP_NUM_THREADS="$2" "$bench_mapping" --row map_scan_end_to_end --threads "$2" --scans 300 ${3:-} |
       sed "s/\"bench\": \"map_scan_end_to_end\"/\"bench\": \"map_scan_loaded\", \"mode\": \"$1\"/" >>"$results/mapping.jsonl"
   done
   kill $busy 2>/dev/null || true
 fi
 
 # Both trainings beside one busy process: one epoch of each (bench_engine's
-# detector_train_epoch and fusion_train_epoch; medians of 3 epochs) with the
+# detector_train_epoch and fusion_train_epoch; medians of 10 epochs after a
+# warm-up epoch, in one run each) with the
 # default (thread count chosen per step), all cores fixed and one thread fixed.
 if [[ " $mapping_rows " == *" train_loaded "* ]]; then
   cores=$(nproc)
@@ -150,7 +152,7 @@ if [[ " $mapping_rows " == *" train_loaded "* ]]; then
   for row in detector_train_epoch fusion_train_epoch; do
     for mode in "adaptive $cores --adaptive" "fixed $cores" "fixed 1"; do
       set -- $mode
-      OMP_NUM_THREADS="$2" "$bench" --row "$row" --threads "$2" ${3:-} 2>/dev/null |
+      OMP_NUM_THREADS="$2" "$bench" --row "$row" --threads "$2" --reps 10 ${3:-} 2>/dev/null |
         sed "s/\"bench\": \"$row\"/\"bench\": \"train_loaded\", \"row\": \"$row\", \"mode\": \"$1\"/" >>"$results/mapping.jsonl"
     done
   done

@@ -17,6 +17,10 @@ ThreadGovernor::ThreadGovernor(const ThreadGovernorConfig& config) : config_(con
   if (candidates_.back() != 1) candidates_.push_back(1);
   mean_.assign(candidates_.size(), -1.0);
   units_.assign(candidates_.size(), 0);
+  // The run starts on one thread: a wrong start costs less there (an idle
+  // machine loses T1 - T2 on the first windows; a loaded one would lose
+  // T2 - T1, two to three times T1) and the first probe tries all threads.
+  current_ = chosen_ = candidates_.size() - 1;
   interval_ = config.probe_units;  // the first probe comes as soon as the first count has a mean
 }
 
@@ -48,6 +52,11 @@ void ThreadGovernor::record(double unit_seconds, double work) {
   window_s_ += unit_seconds;
   window_work_ += work;
   if (window_s_ < config_.min_window_s) return;
+  if (warming_up_) {  // the run's first window touches fresh memory: not a time to compare
+    warming_up_ = false;
+    window_s_ = window_work_ = 0;
+    return;
+  }
   const double seconds = window_s_ / std::max(window_work_, 1e-12);
   window_s_ = window_work_ = 0;
   const size_t i = current_;

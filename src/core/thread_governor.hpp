@@ -5,13 +5,16 @@
 // waits at every barrier for a thread the scheduler has put aside, and two
 // threads can be much slower than one; the governor measures that instead of
 // guessing it. It tries each candidate count (all threads, then halving down
-// to one), keeps a running mean of the time per unit for each, runs the
+// to one; it starts on one, where a wrong start costs least), keeps a running
+// mean of the time per unit for each, runs the
 // fastest, and probes the others again from time to time: after an interval
 // that doubles each time a probe confirms the choice, or at once when the
 // chosen count becomes clearly slower or faster than when it was chosen. A
 // probe measures its count anew (its old mean may be from another load).
 // Short units are measured in windows of at least min_window_s; the
 // intervals and probes below count windows (a long unit is a window alone).
+// The first window is not measured: a run's first scan or step touches fresh
+// memory and takes twice as long as the next.
 //
 // It only decides; the caller applies the count (omp_set_num_threads). Every
 // parallel loop of the project gives the same bits for every thread count,
@@ -72,6 +75,7 @@ class ThreadGovernor {
   int since_probe_ = 0;
   int interval_;
   double window_s_ = 0, window_work_ = 0;  // the window being measured
+  bool warming_up_ = true;                 // the first window is not measured
 };
 
 // A run of units under a governor: each Unit sets OpenMP's thread count

@@ -194,7 +194,7 @@ FusionBatchPlan batch_plan(const FusionTrainConfig& cfg) {
 
 FusionEpochTrain train_fusion_epoch(nn::FusionLstm& model, nn::Adam& adam, const ObservationSet& train,
                                     std::span<const FusionBatch> batches, const FusionTrainConfig& cfg,
-                                    ProgressBar* bar) {
+                                    ProgressBar* bar, core::GovernedThreads* run_threads) {
   nn::ParamStore& store = model.store();
   const nn::NllOptions loss_opt = training_loss(cfg.class_weights ? target_class_weights(train) : std::vector<float>{});
   nn::Tape tape;
@@ -202,7 +202,9 @@ FusionEpochTrain train_fusion_epoch(nn::FusionLstm& model, nn::Adam& adam, const
   FusionEpochTrain out;
   // Each segment's thread count chosen from the segments' times per row-step
   // (the weights are the same bits for every count; core/thread_governor.hpp).
-  core::GovernedThreads threads(cfg.adaptive_threads);
+  std::optional<core::GovernedThreads> own;
+  if (!run_threads) own.emplace(cfg.adaptive_threads);
+  core::GovernedThreads& threads = run_threads ? *run_threads : *own;
   for (size_t bi = 0; bi < batches.size(); ++bi) {
     const FusionBatch& fb = batches[bi];
     const int64_t T = fb.steps();  // the batch runs until its longest remainder ends
@@ -291,6 +293,9 @@ FusionTrainResult train_fusion(nn::FusionLstm& model, const ObservationSet& trai
   }
   const int start_epoch = log.start_epoch();
 
+  // One thread choice for the whole run: what the first epoch's segments
+  // measured holds for the next (core/thread_governor.hpp).
+  core::GovernedThreads threads(cfg.adaptive_threads);
   for (int epoch = start_epoch; epoch < cfg.epochs && !result.stopped_early; ++epoch) {
     // The epoch's batches depend on (seed, epoch) alone, so a resumed run
     // sees exactly the batches of an uninterrupted one.
@@ -298,7 +303,8 @@ FusionTrainResult train_fusion(nn::FusionLstm& model, const ObservationSet& trai
     adam.set_lr(nn::exponential_lr(cfg.lr, cfg.lr_decay, epoch));
     ProgressBar bar("epoch " + std::to_string(epoch + 1) + "/" + std::to_string(cfg.epochs),
                     static_cast<int64_t>(batches.size()), cfg.progress ? stderr : nullptr);
-    const FusionEpochTrain tr = train_fusion_epoch(model, adam, train, batches, cfg, cfg.progress ? &bar : nullptr);
+    const FusionEpochTrain tr =
+        train_fusion_epoch(model, adam, train, batches, cfg, cfg.progress ? &bar : nullptr, &threads);
     const double train_seconds = bar.elapsed_seconds();
     FusionEpoch e;
     e.epoch = epoch + 1;

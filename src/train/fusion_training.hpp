@@ -113,6 +113,8 @@ FusionTrainResult train_fusion(nn::FusionLstm& model, const ObservationSet& trai
 // One epoch of training over `batches` (no validation, nothing written; the
 // bench times exactly this): per batch, segments of cfg.segment steps, each an
 // optimizer step on the rows still running. Advances `bar` per batch when given.
+// `threads`: the run's thread choice, kept from epoch to epoch (null: one of
+// the epoch's own, after cfg.adaptive_threads).
 struct FusionEpochTrain {
   double loss = 0, accuracy = 0, mean_accuracy = 0;
   int64_t observed = 0;         // observation steps trained
@@ -121,7 +123,7 @@ struct FusionEpochTrain {
 };
 FusionEpochTrain train_fusion_epoch(nn::FusionLstm& model, nn::Adam& adam, const ObservationSet& train,
                                     std::span<const FusionBatch> batches, const FusionTrainConfig& cfg,
-                                    ProgressBar* bar = nullptr);
+                                    ProgressBar* bar = nullptr, core::GovernedThreads* threads = nullptr);
 // The batch plan of a training config (batch, random_start, bucket_pool, seed).
 FusionBatchPlan batch_plan(const FusionTrainConfig& cfg);
 

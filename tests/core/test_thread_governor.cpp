@@ -64,9 +64,30 @@ TEST(ThreadGovernor, LoadedMachineRunsOneThread) {
   EXPECT_LT(total / 1000, 1.02 * 0.103);
 }
 
+// The run's first window (fresh memory, twice as slow) is not measured: it
+// would make one thread look slow and the first probe's two threads fast.
+TEST(ThreadGovernor, TheFirstWindowIsNotMeasured) {
+  ThreadGovernor g({.max_threads = 2});
+  EXPECT_EQ(g.threads(), 1) << "the run starts on one thread";
+  g.record(0.150);
+  EXPECT_LT(g.mean_seconds(1), 0);
+  g.record(0.070);
+  EXPECT_NEAR(g.mean_seconds(1), 0.070, 1e-12);
+  // Loaded (two threads 150 ms, one 70 ms, the first scan 167 ms): the first
+  // probe of two threads ends after one scan.
+  ThreadGovernor h({.max_threads = 2});
+  h.record(0.167);
+  h.record(0.070);
+  h.record(0.070);
+  ASSERT_EQ(h.threads(), 2);
+  h.record(0.150);
+  EXPECT_EQ(h.threads(), 1);
+}
+
 // Under steady load a probe of two threads is clearly slower after its first
-// unit and ends there: two units at the start, then one per probe (at 16, 32,
-// ..., 256 units apart), so 1000 units cost within 0.5 % of one thread fixed.
+// unit and ends there: the run starts on one thread, probes two after two
+// units, then every 16, 32, ..., 256 units, one unit each, so 1000 units cost
+// within 0.5 % of one thread fixed.
 TEST(ThreadGovernor, AClearlySlowerProbeEndsAfterOneUnit) {
   ThreadGovernor g({.max_threads = 2});
   double total = 0;
@@ -75,12 +96,12 @@ TEST(ThreadGovernor, AClearlySlowerProbeEndsAfterOneUnit) {
     total += s;
     return s;
   });
-  EXPECT_EQ(ran[0], 2 + 6);  // the first two units, then six one-unit probes
+  EXPECT_EQ(ran[0], 7);  // seven one-unit probes
   EXPECT_LT(total / 1000, 1.005 * 0.103);
   // A probe that is slower by less than the factor runs both its units.
   ThreadGovernor h({.max_threads = 2});
   const auto close = run(h, 1000, [](int, int t) { return t == 2 ? 0.110 : 0.103; });
-  EXPECT_EQ(close[0], 2 + 2 * 6);
+  EXPECT_EQ(close[0], 2 * 7);
 }
 
 // The load comes and goes: the governor follows within a few tens of units.
