@@ -102,7 +102,7 @@ TrainFusionResult run_train_fusion(const TrainFusionJob& job) {
                st.object_sequences, st.observations, st.mean_length, st.max_length);
   spdlog::info("targets: {} background, {} car, {} pedestrian, {} cyclist, {} do not care", st.targets[0],
                st.targets[1], st.targets[2], st.targets[3], st.ignored);
-  auto [train, val] = split_observations(*all, job.val_fraction, cfg.seed);
+  auto [train, val] = split_observations(std::move(*all), job.val_fraction, cfg.seed);
   all.reset();
   spdlog::info("{} training and {} validation sequences", train.size(), val.size());
 

@@ -134,6 +134,55 @@ std::pair<ObservationSet, ObservationSet> split_observations(const ObservationSe
   return out;
 }
 
+std::pair<ObservationSet, ObservationSet> split_observations(ObservationSet&& set, double val_fraction,
+                                                             uint64_t seed) {
+  std::pair<ObservationSet, ObservationSet> out;
+  ObservationSet& val = out.second;
+  val.feature_dim = set.feature_dim;
+  const int64_t dim = set.feature_dim;
+  std::vector<uint8_t> to_val(set.size());
+  int64_t val_obs = 0;
+  size_t val_seqs = 0;
+  for (size_t s = 0; s < set.size(); ++s) {
+    to_val[s] = key_uniform(pack_key(set.keys[s].data()), seed, 2) < val_fraction;
+    if (to_val[s]) val_obs += set.length(s), ++val_seqs;
+  }
+  val.keys.reserve(val_seqs);
+  val.offsets.reserve(val_seqs + 1);
+  val.features.reserve(static_cast<size_t>(val_obs * dim));
+  val.time.reserve(val_obs);
+  val.frame.reserve(val_obs);
+  val.target.reserve(val_obs);
+  // Training sequences move down over the ones that left (the write point
+  // never passes the read point), in their order.
+  size_t seqs = 0;
+  int64_t obs = 0;
+  for (size_t s = 0; s < set.size(); ++s) {
+    const int64_t b = set.offsets[s], n = set.length(s);
+    if (to_val[s]) {
+      val.add_sequence(set.keys[s], set.feature(b), &set.time[b], &set.frame[b], &set.target[b], n);
+      continue;
+    }
+    if (obs != b) {
+      std::copy_n(set.features.begin() + b * dim, n * dim, set.features.begin() + obs * dim);
+      std::copy_n(set.time.begin() + b, n, set.time.begin() + obs);
+      std::copy_n(set.frame.begin() + b, n, set.frame.begin() + obs);
+      std::copy_n(set.target.begin() + b, n, set.target.begin() + obs);
+    }
+    set.keys[seqs] = set.keys[s];
+    obs += n;
+    set.offsets[++seqs] = obs;
+  }
+  set.keys.resize(seqs);
+  set.offsets.resize(seqs + 1);
+  set.features.resize(static_cast<size_t>(obs * dim));
+  set.time.resize(obs);
+  set.frame.resize(obs);
+  set.target.resize(obs);
+  out.first = std::move(set);
+  return out;
+}
+
 // ------------------------------------------------------------- ObservationRecorder
 
 ObservationRecorder::ObservationRecorder(const ObservationRecorderConfig& config,
@@ -206,6 +255,16 @@ ObservationSet ObservationRecorder::finish() {
     if (std::any_of(c.target.begin(), c.target.end(), [](int32_t t) { return t >= 0; })) keys.push_back(k);
   }
   std::sort(keys.begin(), keys.end());
+  // Exact sizes first: a vector that doubles while the cells still hold
+  // their copies would need up to twice the set at once.
+  size_t total = 0;
+  for (uint64_t k : keys) total += cells_.at(k).time.size();
+  set.keys.reserve(keys.size());
+  set.offsets.reserve(keys.size() + 1);
+  set.features.reserve(total * static_cast<size_t>(set.feature_dim));
+  set.time.reserve(total);
+  set.frame.reserve(total);
+  set.target.reserve(total);
   for (uint64_t k : keys) {
     Cell& c = cells_.at(k);
     const std::array<uint16_t, 3> key{static_cast<uint16_t>(k), static_cast<uint16_t>(k >> 16),

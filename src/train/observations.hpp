@@ -66,6 +66,11 @@ ObservationStats observation_stats(const ObservationSet& set);
 // (its key, seed) falls below val_fraction; the same cells on every run.
 std::pair<ObservationSet, ObservationSet> split_observations(const ObservationSet& set, double val_fraction,
                                                              uint64_t seed);
+// The same split, consuming `set`: the training side is `set` compacted in
+// place (its buffers kept), so the peak is the set plus the validation side
+// rather than two copies of it. Equal to the copying split, field by field.
+std::pair<ObservationSet, ObservationSet> split_observations(ObservationSet&& set, double val_fraction,
+                                                             uint64_t seed);
 
 struct ObservationRecorderConfig {
   // Background cells kept: background_fraction when in [0, 1]; otherwise (< 0)

@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <fstream>
 #include <set>
+#include <vector>
 
 #include "common/temp_dir_test.hpp"
 #include "data/types.hpp"
@@ -185,6 +186,43 @@ TEST(ObservationSplit, SplitsByCellDeterministically) {
   EXPECT_EQ(split_observations(set, 0.25, 3).second.keys, val.keys);
   // Each sequence's data goes with it.
   for (size_t s = 0; s < val.size(); ++s) EXPECT_FLOAT_EQ(val.features[s], val.keys[s][0]);
+}
+
+// The consuming split (training side compacted in place) gives exactly the
+// copying split's two sets, on sequences of unequal lengths.
+TEST(ObservationSplit, InPlaceSplitEqualsTheCopyingSplit) {
+  ObservationSet set;
+  set.feature_dim = 3;
+  for (uint16_t s = 0; s < 300; ++s) {
+    const int64_t n = 1 + s % 7;
+    std::vector<float> f(static_cast<size_t>(n * 3));
+    std::vector<double> t(n);
+    std::vector<int64_t> fr(n);
+    std::vector<int32_t> y(n);
+    for (int64_t i = 0; i < n; ++i) {
+      for (int k = 0; k < 3; ++k) f[i * 3 + k] = 1000.0f * s + 10.0f * i + k;
+      t[i] = s + 0.01 * i;
+      fr[i] = 100 * s + i;
+      y[i] = (s + i) % 4;
+    }
+    set.add_sequence({s, static_cast<uint16_t>(s * 3), 1}, f.data(), t.data(), fr.data(), y.data(), n);
+  }
+  const auto [train, val] = split_observations(set, 0.3, 5);
+  ASSERT_GT(val.size(), 0u);
+  ASSERT_GT(train.size(), 0u);
+  ObservationSet copy = set;
+  const auto [train2, val2] = split_observations(std::move(copy), 0.3, 5);
+  auto same = [](const ObservationSet& a, const ObservationSet& b) {
+    EXPECT_EQ(a.feature_dim, b.feature_dim);
+    EXPECT_EQ(a.offsets, b.offsets);
+    EXPECT_EQ(a.keys, b.keys);
+    EXPECT_EQ(a.features, b.features);
+    EXPECT_EQ(a.time, b.time);
+    EXPECT_EQ(a.frame, b.frame);
+    EXPECT_EQ(a.target, b.target);
+  };
+  same(train2, train);
+  same(val2, val);
 }
 
 class ObservationCache : public roctomap::testing::TempDirTest {};
