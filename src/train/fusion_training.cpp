@@ -1,5 +1,6 @@
 #include "train/fusion_training.hpp"
 
+#include <omp.h>
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
@@ -294,7 +295,9 @@ FusionTrainResult train_fusion(nn::FusionLstm& model, const ObservationSet& trai
   const int start_epoch = log.start_epoch();
 
   // One thread choice for the whole run: what the first epoch's segments
-  // measured holds for the next (core/thread_governor.hpp).
+  // measured holds for the next (core/thread_governor.hpp). Validation runs
+  // on the caller's count, as before (its products at B = 256 gain from it).
+  const int caller_threads = omp_get_max_threads();
   core::GovernedThreads threads(cfg.adaptive_threads);
   for (int epoch = start_epoch; epoch < cfg.epochs && !result.stopped_early; ++epoch) {
     // The epoch's batches depend on (seed, epoch) alone, so a resumed run
@@ -313,6 +316,7 @@ FusionTrainResult train_fusion(nn::FusionLstm& model, const ObservationSet& trai
     e.train_accuracy = tr.accuracy;
     e.train_mean_accuracy = tr.mean_accuracy;
     e.steps_per_second = train_seconds > 0 ? tr.observed / train_seconds : 0;
+    omp_set_num_threads(caller_threads);
     if (with_val) record_validation(e, evaluate_sequences(model, val, cfg.val_batch, cfg.segment, cfg.mntd));
     e.seconds = bar.elapsed_seconds();
     if (cfg.progress) {
