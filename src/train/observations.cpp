@@ -92,6 +92,15 @@ Hdf5File open_cache(const std::string& path) {
 
 // ------------------------------------------------------------- ObservationSet
 
+void ObservationSet::reserve(size_t sequences, size_t n) {
+  keys.reserve(sequences);
+  offsets.reserve(sequences + 1);
+  features.reserve(n * static_cast<size_t>(feature_dim));
+  time.reserve(n);
+  frame.reserve(n);
+  target.reserve(n);
+}
+
 void ObservationSet::add_sequence(const std::array<uint16_t, 3>& key, const float* feats, const double* times,
                                   const int64_t* frames, const int32_t* targets, int64_t n) {
   keys.push_back(key);
@@ -147,12 +156,7 @@ std::pair<ObservationSet, ObservationSet> split_observations(ObservationSet&& se
     to_val[s] = key_uniform(pack_key(set.keys[s].data()), seed, 2) < val_fraction;
     if (to_val[s]) val_obs += set.length(s), ++val_seqs;
   }
-  val.keys.reserve(val_seqs);
-  val.offsets.reserve(val_seqs + 1);
-  val.features.reserve(static_cast<size_t>(val_obs * dim));
-  val.time.reserve(val_obs);
-  val.frame.reserve(val_obs);
-  val.target.reserve(val_obs);
+  val.reserve(val_seqs, static_cast<size_t>(val_obs));
   // Training sequences move down over the ones that left (the write point
   // never passes the read point), in their order.
   size_t seqs = 0;
@@ -259,12 +263,7 @@ ObservationSet ObservationRecorder::finish() {
   // their copies would need up to twice the set at once.
   size_t total = 0;
   for (uint64_t k : keys) total += cells_.at(k).time.size();
-  set.keys.reserve(keys.size());
-  set.offsets.reserve(keys.size() + 1);
-  set.features.reserve(total * static_cast<size_t>(set.feature_dim));
-  set.time.reserve(total);
-  set.frame.reserve(total);
-  set.target.reserve(total);
+  set.reserve(keys.size(), total);
   for (uint64_t k : keys) {
     Cell& c = cells_.at(k);
     const std::array<uint16_t, 3> key{static_cast<uint16_t>(k), static_cast<uint16_t>(k >> 16),

@@ -47,6 +47,8 @@ struct ObservationSet {
   int64_t observations() const { return offsets.back(); }
   int64_t length(size_t s) const { return offsets[s + 1] - offsets[s]; }
   const float* feature(int64_t obs) const { return features.data() + obs * feature_dim; }
+  // Room for that many sequences and observations (feature_dim set first).
+  void reserve(size_t sequences, size_t observations);
   // Appends one sequence (features [n * feature_dim]).
   void add_sequence(const std::array<uint16_t, 3>& key, const float* feats, const double* times,
                     const int64_t* frames, const int32_t* targets, int64_t n);
