@@ -121,40 +121,42 @@ for t in $threads; do
   done
 done
 
-# A shared computer: the end-to-end scan while one other process keeps a core
-# busy, with the default (thread count chosen per scan, up to all cores), all
-# cores fixed, and one thread fixed; means over 300 scans (half a minute of a
-# day; the governor's probes and start included).
-if [[ " $mapping_rows " == *" map_scan_loaded "* ]]; then
-  cores=$(nproc)
-  echo "run.sh: map_scan_loaded (one busy process beside us) ..." >&2
+# Rows beside one busy process (yes > /dev/null, started by start_busy): ROW of
+# BIN run with the default thread choice (--adaptive: chosen per scan or step,
+# up to all cores), all cores fixed and one thread fixed, each line renamed to
+# NAME with its mode (and EXTRA, JSON fields ending in ", ") added.
+start_busy() {
   yes >/dev/null &
   busy=$!
   trap 'kill $busy 2>/dev/null; rm -rf "$results"' EXIT
+}
+run_modes() {  # ROW NAME EXTRA BIN [ARGS...]
+  local row="$1" name="$2" extra="$3" bin="$4" cores mode label t flag
+  shift 4
+  cores=$(nproc)
   for mode in "adaptive $cores --adaptive" "fixed $cores" "fixed 1"; do
-    set -- $mode
-    OMP_NUM_THREADS="$2" "$bench_mapping" --row map_scan_end_to_end --threads "$2" --scans 300 ${3:-} |
-      sed "s/\"bench\": \"map_scan_end_to_end\"/\"bench\": \"map_scan_loaded\", \"mode\": \"$1\"/" >>"$results/mapping.jsonl"
+    read -r label t flag <<<"$mode"
+    OMP_NUM_THREADS="$t" "$bin" --row "$row" --threads "$t" "$@" ${flag:-} |
+      sed "s/\"bench\": \"$row\"/\"bench\": \"$name\", ${extra}\"mode\": \"$label\"/" >>"$results/mapping.jsonl"
   done
+}
+
+# A shared computer: the end-to-end scan, means over 300 scans (half a minute
+# of a day; the governor's probes and start included).
+if [[ " $mapping_rows " == *" map_scan_loaded "* ]]; then
+  echo "run.sh: map_scan_loaded (one busy process beside us) ..." >&2
+  start_busy
+  run_modes map_scan_end_to_end map_scan_loaded "" "$bench_mapping" --scans 300
   kill $busy 2>/dev/null || true
 fi
 
-# Both trainings beside one busy process: one epoch of each (bench_engine's
-# detector_train_epoch and fusion_train_epoch; medians of 10 epochs after a
-# warm-up epoch, in one run each) with the
-# default (thread count chosen per step), all cores fixed and one thread fixed.
+# Both trainings: an epoch of each (bench_engine's detector_train_epoch and
+# fusion_train_epoch; medians of 10 epochs after a warm-up epoch, in one run each).
 if [[ " $mapping_rows " == *" train_loaded "* ]]; then
-  cores=$(nproc)
   echo "run.sh: train_loaded (one busy process beside us) ..." >&2
-  yes >/dev/null &
-  busy=$!
-  trap 'kill $busy 2>/dev/null; rm -rf "$results"' EXIT
+  start_busy
   for row in detector_train_epoch fusion_train_epoch; do
-    for mode in "adaptive $cores --adaptive" "fixed $cores" "fixed 1"; do
-      set -- $mode
-      OMP_NUM_THREADS="$2" "$bench" --row "$row" --threads "$2" --reps 10 ${3:-} 2>/dev/null |
-        sed "s/\"bench\": \"$row\"/\"bench\": \"train_loaded\", \"row\": \"$row\", \"mode\": \"$1\"/" >>"$results/mapping.jsonl"
-    done
+    run_modes "$row" train_loaded "\"row\": \"$row\", " "$bench" --reps 10 2>/dev/null
   done
   kill $busy 2>/dev/null || true
 fi
