@@ -98,6 +98,8 @@ void add_eval_detector(CLI::App& eval) {
   det->add_option("--max-points-per-cluster", opts->mapping.detector.max_points_per_cluster,
                   "Network input per cluster, as the mapper's option (0: all)")
       ->capture_default_str()->check(CLI::NonNegativeNumber);
+  det->add_flag("!--no-band-merge", opts->mapping.detector.cluster.merge_across_bands,
+                "Cluster each range band alone (the published scheme), as a detector trained with it");
   det->add_option("--json", opts->json, "Also write the scores as JSON to this file");
   det->callback([opts, kitti, data] {
     if (kitti->count() == 0 && data->count() == 0) throw CLI::RequiredError("--kitti or --data");

@@ -7,6 +7,7 @@
 
 #include "infer/commands.hpp"
 #include "pipeline/experiment.hpp"
+#include "pipeline/train_detector_job.hpp"
 
 namespace roctomap::cli {
 namespace {
@@ -35,6 +36,7 @@ void run(const ExperimentOptions& o) {
     if (!std::filesystem::is_directory(c.kitti_dir))
       throw std::runtime_error("the KITTI sample for pretraining is not at " + c.kitti_dir +
                                ": pass --kitti DIR (a KITTI object training folder) or --pretrain sim");
+    c.pretrain.epochs = pipeline::kKittiPretrainEpochs;
     if (o.pretrain == "kitti+sim") c.pretrain_mix_sim = o.mix_sim >= 0 ? o.mix_sim : c.pretrain_per_class;
     else c.pretrain_mix_sim = 0;
   }
@@ -102,7 +104,7 @@ void add_experiment(CLI::App& app) {
                   "Nap-LSTM training batches: sort pools of this many batches by remaining length "
                   "(0: plain shuffled batches; default: the preset's)");
   cmd->add_flag("!--no-mntd-sweep", o->mntd_sweep, "Map the test days with the three methods only (no Fig. 7 sweep)");
-  cmd->add_option("--detector-epochs", o->detector_epochs, "Detector pretraining epochs (default 20)");
+  cmd->add_option("--detector-epochs", o->detector_epochs, "Detector pretraining epochs (default 40 on KITTI, 20 on simulated objects)");
   cmd->add_option("--finetune-epochs", o->finetune_epochs, "Detector fine-tuning epochs (default 10)");
   cmd->add_option("--per-class", o->per_class, "Simulated pretraining clusters per class (default: the preset's)");
   cmd->add_option("--test-stride", o->test_stride, "Map every k-th test scan")->capture_default_str()

@@ -88,6 +88,8 @@ void add_export(CLI::App& app) {
       ->capture_default_str()->check(CLI::NonNegativeNumber);
   cmd->add_option("--max-points-per-cluster", c.detector.max_points_per_cluster, "Detector input per cluster (0: all)")
       ->capture_default_str()->check(CLI::NonNegativeNumber);
+  cmd->add_flag("!--no-band-merge", c.detector.cluster.merge_across_bands,
+                "Cluster each range band alone (the published scheme), as a detector trained with it");
   cmd->add_option("--background-prob", c.detector.unclustered_background_prob,
                   "Background probability of the observation of unclustered points")
       ->capture_default_str()->check(CLI::Range(0.0, 1.0));

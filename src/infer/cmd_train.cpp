@@ -59,7 +59,7 @@ void add_train(CLI::App& app) {
   det->add_option("--cv", *cv_folds,
                   "With --kitti: K-fold cross-validation by frame (OUT/fold-K/, OUT/cv.json) instead of one training")
       ->check(CLI::Range(2, 100))->needs("--kitti");
-  det->add_option("--epochs", opts->train.epochs, "Epochs")->capture_default_str()->check(CLI::PositiveNumber);
+  det->add_option("--epochs", opts->train.epochs, "Epochs (40 with --kitti and 10 with --data unless given)")->capture_default_str()->check(CLI::PositiveNumber);
   det->add_option("--lr", opts->train.lr, "Initial learning rate (Adam)")->capture_default_str()->check(CLI::PositiveNumber);
   det->add_option("--lr-decay", opts->train.lr_decay, "Learning-rate decay per epoch")
       ->capture_default_str()->check(CLI::Range(0.0f, 1.0f));
@@ -88,6 +88,8 @@ void add_train(CLI::App& app) {
                 "Weight the loss by the inverse class frequency of the drawn mix")->capture_default_str();
   det->add_flag("!--no-augment", opts->train.augment,
                 "No augmentation (rotation about z, scaling, jitter, point dropout, occlusion): clusters only centred");
+  det->add_flag("!--no-band-merge", opts->mapping.detector.cluster.merge_across_bands,
+                "Cluster each range band alone (the published scheme): objects across a band boundary are cut in two");
   det->add_flag("!--quiet", opts->train.progress, "No progress bar");
   det->callback([opts, det, cv_folds] {
     // The paper's fine-tuning: lr 0.001 for 10 epochs, unless given.
@@ -101,6 +103,8 @@ void add_train(CLI::App& app) {
       if (det->get_option("--ema")->count() == 0) opts->train.ema = 0.0f;
       if (det->get_option("--dropout")->count() == 0) opts->train.dropout = 0.0f;
     }
+    if (!opts->kitti_dir.empty() && det->get_option("--epochs")->count() == 0)
+      opts->train.epochs = pipeline::kKittiPretrainEpochs;
     if (*cv_folds > 0) {
       const pipeline::DetectorCvResult r = pipeline::run_detector_cv(*opts, *cv_folds);
       std::printf("%d-fold cross-validation by frame on %s (wrote %s/cv.json)\n\n%s", *cv_folds,

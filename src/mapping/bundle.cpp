@@ -105,7 +105,8 @@ nlohmann::json pipeline_config_json(const PipelineConfig& c) {
               {"base_tolerance", d.cluster.base_tolerance},
               {"tolerance_step", d.cluster.tolerance_step},
               {"min_cluster_size", d.cluster.min_cluster_size},
-              {"max_cluster_size", d.cluster.max_cluster_size}}},
+              {"max_cluster_size", d.cluster.max_cluster_size},
+              {"merge_across_bands", d.cluster.merge_across_bands}}},
             {"max_points_per_cluster", d.max_points_per_cluster},
             {"unclustered_background_prob", d.unclustered_background_prob}}},
           {"map",
@@ -145,6 +146,10 @@ PipelineConfig pipeline_config_from_json(const nlohmann::json& j) {
   get(cluster, cw, "tolerance_step", k.tolerance_step);
   get(cluster, cw, "min_cluster_size", k.min_cluster_size);
   get(cluster, cw, "max_cluster_size", k.max_cluster_size);
+  // Bundles written before the merge clustered band by band.
+  k.merge_across_bands = false;
+  if (cluster.is_object() && cluster.contains("merge_across_bands"))
+    get(cluster, cw, "merge_across_bands", k.merge_across_bands);
   get(det, "detector.", "max_points_per_cluster", c.detector.max_points_per_cluster);
   get(det, "detector.", "unclustered_background_prob", c.detector.unclustered_background_prob);
   OccupancyConfig& o = c.occupancy;

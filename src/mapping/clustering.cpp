@@ -59,12 +59,13 @@ std::vector<std::vector<int32_t>> points_per_band(const data::Scan& scan, const 
   return bands;
 }
 
-// Connected components of one band's points `idx` under "distance < tol".
-// The grid's cells are tol wide, so connected points lie in the same or
-// neighbouring cells; each pair of neighbouring cells is visited once (the
-// cell itself and 13 of its 26 neighbours).
-void cluster_band(const data::Scan& scan, const std::vector<int32_t>& idx, double tol, const ClusterConfig& config,
-                  std::vector<Cluster>& out) {
+// Links the points `idx` (scan indices; `pos[k]` is idx[k]'s element of
+// `sets`) whose distance is below `tol`. The grid's cells are tol wide, so
+// connected points lie in the same or neighbouring cells; each pair of
+// neighbouring cells is visited once (the cell itself and 13 of its 26
+// neighbours).
+void link_points(const data::Scan& scan, const std::vector<int32_t>& idx, const std::vector<int32_t>& pos,
+                 double tol, DisjointSets& sets) {
   const size_t m = idx.size();
   if (m == 0) return;
   const float r2 = static_cast<float>(tol * tol);  // as pcl::KdTreeFLANN::radiusSearch
@@ -92,17 +93,16 @@ void cluster_band(const data::Scan& scan, const std::vector<int32_t>& idx, doubl
       cell_begin.push_back(static_cast<int32_t>(k));
     }
   cell_begin.push_back(static_cast<int32_t>(m));
-  std::vector<float> pts(3 * m);  // band points in cell order
+  std::vector<float> pts(3 * m);  // points in cell order
   for (size_t k = 0; k < m; ++k)
     for (int a = 0; a < 3; ++a) pts[3 * k + a] = scan.xyz[3 * idx[keyed[k].second] + a];
 
-  DisjointSets sets(m);  // over positions in `keyed`
   auto link = [&](int32_t b0, int32_t e0, int32_t b1, int32_t e1, bool same) {
     for (int32_t i = b0; i < e0; ++i) {
       const float xi = pts[3 * i], yi = pts[3 * i + 1], zi = pts[3 * i + 2];
       for (int32_t j = same ? i + 1 : b1; j < e1; ++j) {
         const float dx = xi - pts[3 * j], dy = yi - pts[3 * j + 1], dz = zi - pts[3 * j + 2];
-        if (dx * dx + dy * dy + dz * dz < r2) sets.unite(i, j);
+        if (dx * dx + dy * dy + dz * dz < r2) sets.unite(pos[keyed[i].second], pos[keyed[j].second]);
       }
     }
   };
@@ -122,8 +122,13 @@ void cluster_band(const data::Scan& scan, const std::vector<int32_t>& idx, doubl
           link(b0, e0, cell_begin[nc], cell_begin[nc + 1], false);
         }
   }
+}
 
-  // Components of a valid size
+// The components of `sets` over the points `idx` (element k of `sets` is
+// idx[k]) of a valid size, in order of their first point in `idx`.
+void add_components(const data::Scan& scan, const std::vector<int32_t>& idx, DisjointSets& sets,
+                    const ClusterConfig& config, std::vector<Cluster>& out) {
+  const size_t m = idx.size();
   std::vector<int32_t> slot(m, -1);
   std::vector<std::vector<int32_t>> comps;
   for (size_t k = 0; k < m; ++k) {
@@ -134,7 +139,7 @@ void cluster_band(const data::Scan& scan, const std::vector<int32_t>& idx, doubl
       slot[root] = static_cast<int32_t>(comps.size());
       comps.emplace_back();
     }
-    comps[slot[root]].push_back(idx[keyed[k].second]);
+    comps[slot[root]].push_back(idx[k]);
   }
   for (auto& comp : comps) out.push_back(make_cluster(scan, std::move(comp)));
 }
@@ -163,40 +168,121 @@ std::vector<Cluster> cluster_scan(const data::Scan& scan, const std::vector<uint
                                   const ClusterConfig& config) {
   const auto bands = points_per_band(scan, skip, config);
   std::vector<Cluster> clusters;
-  for (size_t k = 0; k < bands.size(); ++k)
-    cluster_band(scan, bands[k], band_tolerance(config, static_cast<int>(k)), config, clusters);
+  if (!config.merge_across_bands) {
+    std::vector<int32_t> pos;
+    for (size_t k = 0; k < bands.size(); ++k) {
+      pos.resize(bands[k].size());
+      std::iota(pos.begin(), pos.end(), 0);
+      DisjointSets sets(bands[k].size());
+      link_points(scan, bands[k], pos, band_tolerance(config, static_cast<int>(k)), sets);
+      add_components(scan, bands[k], sets, config, clusters);
+    }
+    return clusters;
+  }
+  // One set over every band's points; each band linked at its own
+  // tolerance, then each boundary's shell (the points within the inner
+  // band's tolerance of the boundary on either side) at the inner band's.
+  std::vector<int32_t> all, first(bands.size() + 1, 0);
+  for (size_t k = 0; k < bands.size(); ++k) {
+    first[k] = static_cast<int32_t>(all.size());
+    all.insert(all.end(), bands[k].begin(), bands[k].end());
+  }
+  first[bands.size()] = static_cast<int32_t>(all.size());
+  DisjointSets sets(all.size());
+  std::vector<int32_t> pos, shell, shell_pos;
+  float outer = 0.0f;
+  for (size_t k = 0; k < bands.size(); ++k) {
+    const double tol = band_tolerance(config, static_cast<int>(k));
+    pos.resize(bands[k].size());
+    std::iota(pos.begin(), pos.end(), first[k]);
+    link_points(scan, bands[k], pos, tol, sets);
+    outer += config.band_widths[k];
+    if (k + 1 == bands.size()) break;
+    shell.clear();
+    shell_pos.clear();
+    for (size_t b = k; b <= k + 1; ++b)
+      for (size_t i = 0; i < bands[b].size(); ++i)
+        if (std::abs(scan.point(bands[b][i]).norm() - outer) < tol + 1e-3) {  // float margin: candidates only
+          shell.push_back(bands[b][i]);
+          shell_pos.push_back(first[b] + static_cast<int32_t>(i));
+        }
+    link_points(scan, shell, shell_pos, tol, sets);
+  }
+  add_components(scan, all, sets, config, clusters);
   return clusters;
 }
 
-// The published implementation: one kd-tree and pcl::EuclideanClusterExtraction per band.
+// The published implementation: one kd-tree and pcl::EuclideanClusterExtraction
+// per band; with merge_across_bands the components of neighbouring bands are
+// then joined wherever a kd-tree radius search finds a point of the outer
+// band within the inner band's tolerance of a point of the inner band.
 std::vector<Cluster> cluster_reference(const data::Scan& scan, const std::vector<uint8_t>& skip,
                                        const ClusterConfig& config) {
   const std::vector<int32_t> band = range_bands(scan, skip, config);
-  std::vector<Cluster> clusters;
-  for (size_t k = 0; k < config.band_widths.size(); ++k) {
-    pcl::PointCloud<pcl::PointXYZ>::Ptr cloud(new pcl::PointCloud<pcl::PointXYZ>);
-    std::vector<int32_t> index;  // cloud point -> scan point
+  const size_t nb = config.band_widths.size();
+  std::vector<pcl::PointCloud<pcl::PointXYZ>::Ptr> clouds(nb);
+  std::vector<std::vector<int32_t>> index(nb);  // cloud point -> scan point
+  std::vector<std::vector<pcl::PointIndices>> found(nb);
+  for (size_t k = 0; k < nb; ++k) {
+    clouds[k].reset(new pcl::PointCloud<pcl::PointXYZ>);
     for (size_t i = 0; i < band.size(); ++i)
       if (band[i] == static_cast<int32_t>(k)) {
-        cloud->push_back(pcl::PointXYZ(scan.xyz[3 * i], scan.xyz[3 * i + 1], scan.xyz[3 * i + 2]));
-        index.push_back(static_cast<int32_t>(i));
+        clouds[k]->push_back(pcl::PointXYZ(scan.xyz[3 * i], scan.xyz[3 * i + 1], scan.xyz[3 * i + 2]));
+        index[k].push_back(static_cast<int32_t>(i));
       }
-    if (cloud->empty()) continue;
+    if (clouds[k]->empty()) continue;
     pcl::search::KdTree<pcl::PointXYZ>::Ptr tree(new pcl::search::KdTree<pcl::PointXYZ>);
-    tree->setInputCloud(cloud);
+    tree->setInputCloud(clouds[k]);
     pcl::EuclideanClusterExtraction<pcl::PointXYZ> ec;
     ec.setClusterTolerance(band_tolerance(config, static_cast<int>(k)));
-    ec.setMinClusterSize(config.min_cluster_size);
-    ec.setMaxClusterSize(config.max_cluster_size);
+    // With the merge, every component (sizes are checked after joining).
+    ec.setMinClusterSize(config.merge_across_bands ? 1 : config.min_cluster_size);
+    ec.setMaxClusterSize(config.merge_across_bands ? std::numeric_limits<int>::max() : config.max_cluster_size);
     ec.setSearchMethod(tree);
-    ec.setInputCloud(cloud);
-    std::vector<pcl::PointIndices> found;
-    ec.extract(found);
-    for (const auto& f : found) {
-      std::vector<int32_t> members;
-      for (int j : f.indices) members.push_back(index[j]);
-      clusters.push_back(make_cluster(scan, std::move(members)));
+    ec.setInputCloud(clouds[k]);
+    ec.extract(found[k]);
+  }
+  std::vector<Cluster> clusters;
+  if (!config.merge_across_bands) {
+    for (size_t k = 0; k < nb; ++k)
+      for (const auto& f : found[k]) {
+        std::vector<int32_t> members;
+        for (int j : f.indices) members.push_back(index[k][j]);
+        clusters.push_back(make_cluster(scan, std::move(members)));
+      }
+    return clusters;
+  }
+  // Components numbered over all bands; comp_of[k][j]: component of cloud k's point j.
+  std::vector<std::vector<int32_t>> comp_of(nb);
+  int32_t ncomp = 0;
+  for (size_t k = 0; k < nb; ++k) {
+    comp_of[k].assign(index[k].size(), -1);
+    for (const auto& f : found[k]) {
+      for (int j : f.indices) comp_of[k][j] = ncomp;
+      ++ncomp;
     }
+  }
+  DisjointSets sets(static_cast<size_t>(ncomp));
+  for (size_t k = 0; k + 1 < nb; ++k) {
+    if (clouds[k]->empty() || clouds[k + 1]->empty()) continue;
+    pcl::search::KdTree<pcl::PointXYZ> outer_tree;
+    outer_tree.setInputCloud(clouds[k + 1]);
+    const double tol = band_tolerance(config, static_cast<int>(k));
+    std::vector<int> hits;
+    std::vector<float> d2;
+    for (size_t j = 0; j < clouds[k]->size(); ++j) {
+      outer_tree.radiusSearch((*clouds[k])[j], tol, hits, d2);
+      for (size_t h = 0; h < hits.size(); ++h)
+        if (d2[h] < static_cast<float>(tol * tol)) sets.unite(comp_of[k][j], comp_of[k + 1][hits[h]]);
+    }
+  }
+  std::vector<std::vector<int32_t>> members(static_cast<size_t>(ncomp));
+  for (size_t k = 0; k < nb; ++k)
+    for (size_t j = 0; j < index[k].size(); ++j) members[sets.find(comp_of[k][j])].push_back(index[k][j]);
+  for (auto& m : members) {
+    const int size = static_cast<int>(m.size());
+    if (size == 0 || size < config.min_cluster_size || size > config.max_cluster_size) continue;
+    clusters.push_back(make_cluster(scan, std::move(m)));
   }
   return clusters;
 }

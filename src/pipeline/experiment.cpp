@@ -69,7 +69,8 @@ std::vector<StageTime> run_experiment(const ExperimentConfig& c) {
   const std::string pre_dir = sub("detector_pretrain");
   const json pre_in = {{"kitti", c.kitti_dir}, {"kitti_frames", c.kitti_frames}, {"per_class", c.pretrain_per_class},
                        {"mix_sim", c.kitti_dir.empty() ? 0 : c.pretrain_mix_sim},
-                       {"train", detector_train_json(c.pretrain)}, {"max_points", SyntheticObjectConfig{}.max_points}};
+                       {"train", detector_train_json(c.pretrain)}, {"max_points", SyntheticObjectConfig{}.max_points},
+                       {"band_merge", mapping::ClusterConfig{}.merge_across_bands}};
   times.push_back(run_stage("pretrain detector", pre_dir, pre_in,
                             [&](bool resume) { return pretrain_detector_stage(c, pre_dir, resume); }));
   const std::string pre_weights = (fs::path(pre_dir) / "detector.h5").string();
@@ -78,7 +79,8 @@ std::vector<StageTime> run_experiment(const ExperimentConfig& c) {
   const std::string det_dir = sub("detector");
   const json det_in = {{"pretrained", core::file_fingerprint(pre_weights)}, {"data", data_fp}, {"days", train_days},
                        {"scan_stride", c.finetune_scan_stride}, {"train", detector_train_json(c.finetune)},
-                       {"max_points", SyntheticObjectConfig{}.max_points}};
+                       {"max_points", SyntheticObjectConfig{}.max_points},
+                       {"band_merge", mapping::ClusterConfig{}.merge_across_bands}};
   times.push_back(run_stage("fine-tune detector", det_dir, det_in, [&](bool resume) {
     return finetune_detector_stage(c, root, pre_weights, det_dir, resume);
   }));
@@ -97,7 +99,8 @@ std::vector<StageTime> run_experiment(const ExperimentConfig& c) {
   const json fusion_in = {{"detector", core::file_fingerprint(det_weights)}, {"data", data_fp}, {"days", train_days},
                           {"groundtruth", gt_in}, {"settings", experiment_settings_json(c)["fusion"]},
                           {"background_fraction", c.background_fraction}, {"seed", c.seed},
-                          {"detector_max_points", mapping::DetectorConfig{}.max_points_per_cluster}};
+                          {"detector_max_points", mapping::DetectorConfig{}.max_points_per_cluster},
+                       {"band_merge", mapping::ClusterConfig{}.merge_across_bands}};
   times.push_back(run_stage("train fusion", fusion_dir, fusion_in, [&](bool resume) {
     return train_fusion_stage(c, root, det_weights, gt_dir, fusion_dir, resume);
   }));
@@ -109,7 +112,8 @@ std::vector<StageTime> run_experiment(const ExperimentConfig& c) {
                        {"fusion", core::file_fingerprint(fusion_weights)},
                        {"data", map_fp}, {"days", test_days}, {"stride", c.test_scan_stride}, {"mntd", c.mntd},
                        {"sweep", c.mntd_sweep}, {"state_precision", c.state_precision},
-                       {"detector_max_points", mapping::DetectorConfig{}.max_points_per_cluster}};
+                       {"detector_max_points", mapping::DetectorConfig{}.max_points_per_cluster},
+                       {"band_merge", mapping::ClusterConfig{}.merge_across_bands}};
   times.push_back(run_stage("map test days", maps_dir, map_in, [&](bool) {
     return map_test_days_stage(c, map_root, test_days, det_weights, fusion_weights, maps_dir, resolution);
   }));

@@ -21,7 +21,11 @@ ExperimentConfig experiment_preset(const std::string& name) {
   c.pretrain.ema = kPretrainEma;
   c.pretrain.dropout = kPretrainDropout;
   if (name == "small") {
-    c.fusion.epochs = 10;
+    // 20: with the detector of the band merge the Bayesian update's overall
+    // accuracy came within 0.3 points (seed 1) and past (seed 2) a Nap-LSTM
+    // still learning at epoch 10 (docs/DESIGN.md, "Clusters across band
+    // boundaries").
+    c.fusion.epochs = 20;
   } else if (name == "paper") {
     c.pretrain_per_class = 2000;
     c.finetune_scan_stride = 8;

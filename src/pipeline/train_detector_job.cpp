@@ -38,6 +38,8 @@ std::vector<ObjectSample> kitti_samples(const TrainDetectorJob& job, KittiSample
   KittiSampleConfig kc;
   kc.samples = which;
   kc.max_points = job.sim.max_points;
+  kc.ground = job.mapping.detector.ground;
+  kc.clusters = job.mapping.detector.cluster;
   KittiSampleStats st;
   std::vector<ObjectSample> all = kitti_object_samples(job.kitti_dir, kc, job.train.seed, job.kitti_frames, &st);
   spdlog::info("KITTI {}: {} frames (HDL-32E rings) -> {} background, {} car, {} pedestrian, {} cyclist samples ({})",
@@ -188,6 +190,7 @@ DetectorCvResult run_detector_cv(const TrainDetectorJob& job, int folds) {
     nn::PointNet model(store);
     nn::Rng rng(cfg.seed);
     model.init(rng);
+    if (!job.init.empty()) nn::load_weights(job.init, store, model.architecture());
     train_detector(model, train, test, cfg);
     ClusterEval ev = evaluate_clusters(model, test, cfg.batch);
     spdlog::info("fold {}: overall accuracy {:.3f}, mean accuracy {:.3f}", k + 1, ev.accuracy, ev.mean_accuracy);

@@ -26,6 +26,12 @@ namespace roctomap::pipeline {
 // frame-level cross-validation (docs/DESIGN.md, "Weight averaging and dropout").
 inline constexpr float kPretrainEma = 0.99f;      // DetectorTrainConfig::ema
 inline constexpr float kPretrainDropout = 0.3f;   // DetectorTrainConfig::dropout
+// Epochs of KITTI pretraining (`train detector --kitti` and the experiment's
+// KITTI pretraining; simulated pretraining keeps DetectorTrainConfig's 20):
+// with clusters merged across band boundaries, 40 epochs raised the frame-level
+// CV background recall from 0.77 to 0.83 at the same mean accuracy
+// (docs/DESIGN.md, "Clusters across band boundaries").
+inline constexpr int kKittiPretrainEpochs = 40;
 
 struct TrainDetectorJob {
   // Optimisation and output (train.out_dir); train.seed also seeds the data,

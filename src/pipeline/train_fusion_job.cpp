@@ -45,7 +45,8 @@ std::string observation_cache_key(const TrainFusionJob& job, double resolution, 
   const ObservationRecorderConfig& rc = job.recorder;
   std::ostringstream key;
   key << "detector " << fs::absolute(job.detector).string() << " fnv64 " << core::file_fingerprint(job.detector)
-      << " max_points_per_cluster " << mapping::DetectorConfig{}.max_points_per_cluster << "\n"
+      << " max_points_per_cluster " << mapping::DetectorConfig{}.max_points_per_cluster << " band_merge "
+      << mapping::ClusterConfig{}.merge_across_bands << "\n"
       << "data " << fs::absolute(job.data_root).string() << "\n"
       << "resolution " << resolution << " scan_stride " << job.scan_stride << "\n"
       << "recorder background_fraction " << rc.background_fraction << " background_per_object "

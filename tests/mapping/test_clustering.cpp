@@ -89,12 +89,16 @@ TEST(Clustering, BandsAndTolerances) {
 }
 
 TEST(Clustering, SamePartitionAsPclOnRandomClouds) {
-  std::vector<ClusterConfig> configs(3);
+  std::vector<ClusterConfig> configs(5);
   configs[1].min_cluster_size = 1;
   configs[2].min_cluster_size = 15;
   configs[2].max_cluster_size = 120;
   configs[2].base_tolerance = 0.3f;
   configs[2].tolerance_step = 0.05f;
+  // The published per-band scheme (no merge across band boundaries).
+  configs[3].merge_across_bands = false;
+  configs[4] = configs[2];
+  configs[4].merge_across_bands = false;
   for (uint32_t seed = 1; seed <= 4; ++seed)
     for (size_t c = 0; c < configs.size(); ++c) {
       const data::Scan scan = random_cloud(seed, 60, 4000);
@@ -156,6 +160,53 @@ TEST(Clustering, SimulatedObjectsAreOneClusterEach) {
   EXPECT_EQ(partition(clusters), partition(cluster_reference(scan, {}, config)));
 }
 
+namespace {
+
+// The surface of an axis-aligned box of half sizes h, sampled every 10 cm.
+void add_box(data::Scan& scan, const Eigen::Vector3f& c, const Eigen::Vector3f& h) {
+  for (float x = -h.x(); x <= h.x() + 1e-4f; x += 0.1f)
+    for (float y = -h.y(); y <= h.y() + 1e-4f; y += 0.1f)
+      for (float z = -h.z(); z <= h.z() + 1e-4f; z += 0.1f) {
+        const bool surface = std::abs(std::abs(x) - h.x()) < 1e-3f || std::abs(std::abs(y) - h.y()) < 1e-3f ||
+                             std::abs(std::abs(z) - h.z()) < 1e-3f;
+        if (surface) scan.xyz.insert(scan.xyz.end(), {c.x() + x, c.y() + y, c.z() + z});
+      }
+}
+
+}  // namespace
+
+// A car-sized box across the 8 m band boundary (bands 5-8 m and 8-11 m,
+// tolerances 0.3 and 0.4 m) is one cluster with the merge and two without;
+// two boxes 0.5 m apart across the same boundary (more than the inner band's
+// tolerance) stay two clusters with it.
+TEST(Clustering, AnObjectAcrossABandBoundaryIsOneClusterWithTheMerge) {
+  ClusterConfig merged;
+  ClusterConfig per_band;
+  per_band.merge_across_bands = false;
+  data::Scan car;
+  add_box(car, {8.0f, 0.0f, 0.0f}, {2.0f, 0.8f, 0.7f});
+  const std::vector<Cluster> one = cluster_scan(car, {}, merged);
+  ASSERT_EQ(one.size(), 1u);
+  EXPECT_EQ(one[0].indices.size(), car.size());
+  const std::vector<Cluster> two = cluster_scan(car, {}, per_band);
+  ASSERT_EQ(two.size(), 2u);
+  EXPECT_EQ(two[0].indices.size() + two[1].indices.size(), car.size());
+  for (const Cluster& c : two) EXPECT_TRUE(c.max.x() <= 8.0f + 0.1f || c.min.x() >= 8.0f - 0.1f);
+  EXPECT_EQ(partition(one), partition(cluster_reference(car, {}, merged)));
+  EXPECT_EQ(partition(two), partition(cluster_reference(car, {}, per_band)));
+
+  data::Scan pair;
+  add_box(pair, {7.5f, 0.0f, 0.0f}, {0.3f, 0.3f, 0.6f});   // 7.2 .. 7.8 m
+  add_box(pair, {8.6f, 0.0f, 0.0f}, {0.3f, 0.3f, 0.6f});   // 8.3 .. 8.9 m: 0.5 m behind
+  EXPECT_EQ(cluster_scan(pair, {}, merged).size(), 2u);
+  // Closer than the inner tolerance (0.2 m < 0.3 m): joined.
+  data::Scan touching;
+  add_box(touching, {7.5f, 0.0f, 0.0f}, {0.3f, 0.3f, 0.6f});   // .. 7.8 m
+  add_box(touching, {8.3f, 0.0f, 0.0f}, {0.3f, 0.3f, 0.6f});   // 8.0 .. 8.6 m
+  EXPECT_EQ(cluster_scan(touching, {}, merged).size(), 1u);
+  EXPECT_EQ(cluster_scan(touching, {}, per_band).size(), 2u);
+}
+
 // A full HDL-64E frame (ground removed) and its HDL-32E conversion: the
 // same partition as PCL, and the time of each.
 TEST(Clustering, SamePartitionAsPclOnKitti) {
@@ -176,9 +227,16 @@ TEST(Clustering, SamePartitionAsPclOnKitti) {
     t0 = std::chrono::steady_clock::now();
     const std::vector<Cluster> ref = cluster_reference(*scan, ground, {});
     const double ref_ms = ms_since(t0);
-    std::printf("%s: %zu points, ground %.1f ms; cluster_scan %.1f ms, cluster_reference (PCL) %.1f ms; %zu clusters\n",
-                scan == &hdl32 ? "HDL-32E" : "HDL-64E", scan->size(), ground_ms, fast_ms, ref_ms, fast.size());
+    ClusterConfig per_band;
+    per_band.merge_across_bands = false;
+    const std::vector<Cluster> banded = cluster_scan(*scan, ground, per_band);
+    std::printf("%s: %zu points, ground %.1f ms; cluster_scan %.1f ms, cluster_reference (PCL) %.1f ms; %zu clusters "
+                "(%zu band by band)\n",
+                scan == &hdl32 ? "HDL-32E" : "HDL-64E", scan->size(), ground_ms, fast_ms, ref_ms, fast.size(),
+                banded.size());
     EXPECT_EQ(partition(fast), partition(ref));
+    EXPECT_EQ(partition(banded), partition(cluster_reference(*scan, ground, per_band)));
+    EXPECT_LT(fast.size(), banded.size());
     expect_boxes_consistent(*scan, fast);
   }
 }

@@ -78,10 +78,12 @@ TEST_F(GroundTruthLookup, TheObservationCacheKeyIsTheCommandsTextForm) {
   job.recorder.background_fraction = 0.25;
   job.recorder.seed = 7;
   const std::string key = pipeline::observation_cache_key(job, 0.4, {"01", "02"}, {"A (1)", "labelled scans of B"});
-  // The detector's input cap is part of what the observations were recorded with.
+  // The detector's input cap and its clustering are part of what the
+  // observations were recorded with.
   EXPECT_EQ(key, "detector " + fs::absolute(detector).string() + " fnv64 " + core::file_fingerprint(detector) +
                      " max_points_per_cluster " +
-                     std::to_string(mapping::DetectorConfig{}.max_points_per_cluster) + "\ndata " + fs::absolute(path("sim")).string() +
+                     std::to_string(mapping::DetectorConfig{}.max_points_per_cluster) + " band_merge 1\ndata " +
+                     fs::absolute(path("sim")).string() +
                      "\nresolution 0.4 scan_stride 2\n"
                      "recorder background_fraction 0.25 background_per_object 0.5 max_per_day 0 seed 7\n"
                      "day 01 ground truth A (1)\nday 02 ground truth labelled scans of B\n");
