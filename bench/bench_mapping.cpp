@@ -1,7 +1,7 @@
 // bench_mapping: one mapping workload per invocation, one JSON line on stdout.
 //
 //   bench_mapping --row NAME --threads T [--scans S] [--adaptive] [--state-precision fp32|fp16|bf16]
-//                 [--max-points N]
+//                 [--max-points N] [--no-band-merge]
 //
 // Rows (bench/README.md describes each):
 //   map_insert_scan  OccupancyMap::insert against plain OctoMap
@@ -29,7 +29,9 @@
 //                    say what that cost and chose. --max-points N feeds the
 //                    network at most N points per cluster (0: all; default:
 //                    the detector's default); network_points is the mean
-//                    number of points it saw per scan.
+//                    number of points it saw per scan. --no-band-merge
+//                    clusters each range band alone (the published scheme,
+//                    ClusterConfig::merge_across_bands off).
 //   odometry_scan    Lidar odometry (odometry::LidarOdometry, KISS-ICP's
 //                    defaults) on the same S consecutive paper-preset scans
 //                    (about 59,000 points each), and the mapper end to end
@@ -189,10 +191,12 @@ void map_insert_scan(int threads, int count) {
 
 // adaptive: each scan's thread count (up to `threads`) chosen by a
 // ThreadGovernor from the scans' times, as `roctomap infer` does by default.
-void map_scan_end_to_end(int threads, int count, mapping::StatePrecision precision, bool adaptive, int max_points) {
+void map_scan_end_to_end(int threads, int count, mapping::StatePrecision precision, bool adaptive, int max_points,
+                         bool band_merge) {
   const auto scans = paper_scans(count);
   mapping::DetectorConfig dc;
   if (max_points >= 0) dc.max_points_per_cluster = max_points;
+  dc.cluster.merge_across_bands = band_merge;
   const mapping::Detector detector(dc, 1);  // untrained weights: the timing is the same
   nn::ParamStore store;
   nn::FusionLstm lstm(store);
@@ -252,13 +256,13 @@ void map_scan_end_to_end(int threads, int count, mapping::StatePrecision precisi
       "{\"bench\": \"map_scan_end_to_end\", \"side\": \"ours\", \"threads\": %d, \"omp_threads\": %d, \"scans\": %d, "
       "\"adaptive\": %s, \"mean_ms\": %.3f, \"one_thread_scans\": %.0f, \"ms\": %.3f, \"ground_ms\": %.3f, \"cluster_ms\": %.3f, \"network_ms\": %.3f, \"transform_ms\": %.3f, "
       "\"insert_ms\": %.3f, \"pooling_ms\": %.3f, \"fusion_ms\": %.3f, \"clusters\": %.1f, "
-      "\"max_points_per_cluster\": %d, \"network_points\": %.0f, \"reference_ms\": %.3f, \"reference_clusters\": %.1f, \"cluster_ratio\": %.3f, \"cells\": %zu, "
+      "\"max_points_per_cluster\": %d, \"band_merge\": %s, \"network_points\": %.0f, \"reference_ms\": %.3f, \"reference_clusters\": %.1f, \"cluster_ratio\": %.3f, \"cells\": %zu, "
       "\"map_bytes\": %zu, \"state_precision\": \"%s\", \"payload_bytes_per_cell\": %zu, "
       "\"fusion_fp32_ms\": %.3f, \"fusion_ratio_vs_fp32\": %.3f, \"peak_rss_mib\": %.1f}\n",
       threads, omp_get_max_threads(), count, adaptive ? "true" : "false", mean_ms, one_thread_scans, median(total),
       median(ground), median(cluster), median(network),
       median(transform), median(insert), median(pooling), median(fusion), clusters, dc.max_points_per_cluster,
-      network_points, median(pcl), pcl_clusters,
+      band_merge ? "true" : "false", network_points, median(pcl), pcl_clusters,
       median(cluster) / median(pcl), map.num_cells(), map.memory_bytes(),
       mapping::state_precision_name(precision).c_str(), map.payload_bytes_per_cell(), median(fusion32),
       median(fusion) / median(fusion32), rss);
@@ -310,7 +314,7 @@ void odometry_scan(int threads, int count) {
   if (msg) std::fprintf(stderr, "bench_mapping: %s\n", msg);
   std::fprintf(stderr,
                "usage: bench_mapping --row map_insert_scan|map_scan_end_to_end|odometry_scan --threads T [--scans S] [--adaptive] "
-               "[--state-precision fp32|fp16|bf16]\n");
+               "[--state-precision fp32|fp16|bf16] [--max-points N] [--no-band-merge]\n");
   std::exit(2);
 }
 
@@ -321,6 +325,7 @@ int main(int argc, char** argv) {
   int threads = 1, scans = 20;
   bool adaptive = false;
   int max_points = -1;  // -1: the detector's default
+  bool band_merge = mapping::ClusterConfig{}.merge_across_bands;
   std::string precision = mapping::state_precision_name(mapping::SemanticMapConfig{}.state_precision);
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
@@ -334,6 +339,7 @@ int main(int argc, char** argv) {
     else if (a == "--adaptive") adaptive = true;
     else if (a == "--state-precision") precision = value();
     else if (a == "--max-points") max_points = std::stoi(value());
+    else if (a == "--no-band-merge") band_merge = false;
     else if (a == "-h" || a == "--help") usage(nullptr);
     else usage(("unknown argument " + a).c_str());
   }
@@ -343,7 +349,7 @@ int main(int argc, char** argv) {
     map_insert_scan(threads, scans);
   else if (row == "map_scan_end_to_end")
     try {
-      map_scan_end_to_end(threads, scans, mapping::parse_state_precision(precision), adaptive, max_points);
+      map_scan_end_to_end(threads, scans, mapping::parse_state_precision(precision), adaptive, max_points, band_merge);
     } catch (const std::invalid_argument& e) {
       usage(e.what());
     }

@@ -65,7 +65,7 @@ std::vector<std::vector<int32_t>> points_per_band(const data::Scan& scan, const 
 // neighbouring cells is visited once (the cell itself and 13 of its 26
 // neighbours).
 void link_points(const data::Scan& scan, const std::vector<int32_t>& idx, const std::vector<int32_t>& pos,
-                 double tol, DisjointSets& sets) {
+                 double tol, DisjointSets& sets, int32_t split = -1) {
   const size_t m = idx.size();
   if (m == 0) return;
   const float r2 = static_cast<float>(tol * tol);  // as pcl::KdTreeFLANN::radiusSearch
@@ -97,12 +97,20 @@ void link_points(const data::Scan& scan, const std::vector<int32_t>& idx, const 
   for (size_t k = 0; k < m; ++k)
     for (int a = 0; a < 3; ++a) pts[3 * k + a] = scan.xyz[3 * idx[keyed[k].second] + a];
 
+  // split >= 0: only pairs with one element of `sets` below split and one at or above it.
+  std::vector<int32_t> cell_pos(m);  // element of `sets` of each point in cell order
+  std::vector<uint8_t> side(m, 0);
+  for (size_t k = 0; k < m; ++k) {
+    cell_pos[k] = pos[keyed[k].second];
+    side[k] = split >= 0 && cell_pos[k] >= split;
+  }
   auto link = [&](int32_t b0, int32_t e0, int32_t b1, int32_t e1, bool same) {
     for (int32_t i = b0; i < e0; ++i) {
       const float xi = pts[3 * i], yi = pts[3 * i + 1], zi = pts[3 * i + 2];
       for (int32_t j = same ? i + 1 : b1; j < e1; ++j) {
+        if (split >= 0 && side[i] == side[j]) continue;
         const float dx = xi - pts[3 * j], dy = yi - pts[3 * j + 1], dz = zi - pts[3 * j + 2];
-        if (dx * dx + dy * dy + dz * dz < r2) sets.unite(pos[keyed[i].second], pos[keyed[j].second]);
+        if (dx * dx + dy * dy + dz * dz < r2) sets.unite(cell_pos[i], cell_pos[j]);
       }
     }
   };
@@ -188,6 +196,8 @@ std::vector<Cluster> cluster_scan(const data::Scan& scan, const std::vector<uint
     all.insert(all.end(), bands[k].begin(), bands[k].end());
   }
   first[bands.size()] = static_cast<int32_t>(all.size());
+  std::vector<float> range(all.size());
+  for (size_t k = 0; k < all.size(); ++k) range[k] = scan.point(all[k]).norm();
   DisjointSets sets(all.size());
   std::vector<int32_t> pos, shell, shell_pos;
   float outer = 0.0f;
@@ -200,13 +210,12 @@ std::vector<Cluster> cluster_scan(const data::Scan& scan, const std::vector<uint
     if (k + 1 == bands.size()) break;
     shell.clear();
     shell_pos.clear();
-    for (size_t b = k; b <= k + 1; ++b)
-      for (size_t i = 0; i < bands[b].size(); ++i)
-        if (std::abs(scan.point(bands[b][i]).norm() - outer) < tol + 1e-3) {  // float margin: candidates only
-          shell.push_back(bands[b][i]);
-          shell_pos.push_back(first[b] + static_cast<int32_t>(i));
-        }
-    link_points(scan, shell, shell_pos, tol, sets);
+    for (int32_t p = first[k]; p < first[k + 2]; ++p)
+      if (std::abs(range[p] - outer) < tol + 1e-3) {  // float margin: candidates only
+        shell.push_back(all[p]);
+        shell_pos.push_back(p);
+      }
+    link_points(scan, shell, shell_pos, tol, sets, first[k + 1]);  // pairs across the boundary only
   }
   add_components(scan, all, sets, config, clusters);
   return clusters;
