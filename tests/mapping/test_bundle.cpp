@@ -122,6 +122,22 @@ TEST_F(BundleTest, DefaultConfigIsThePapers) {
   }
 }
 
+// The clustering's band merge is part of the config; a bundle written before
+// it (no key) clustered band by band and reads back so.
+TEST_F(BundleTest, BandMergeTravelsAndOlderBundlesClusterBandByBand) {
+  const BundleContents b = BundleContents::with_default_models(false);
+  ASSERT_TRUE(b.config.detector.cluster.merge_across_bands);
+  nlohmann::json j = pipeline_config_json(b.config);
+  EXPECT_TRUE(j["detector"]["cluster"]["merge_across_bands"].get<bool>());
+  EXPECT_TRUE(pipeline_config_from_json(j).detector.cluster.merge_across_bands);
+  j["detector"]["cluster"]["merge_across_bands"] = false;
+  EXPECT_FALSE(pipeline_config_from_json(j).detector.cluster.merge_across_bands);
+  j["detector"]["cluster"].erase("merge_across_bands");
+  EXPECT_FALSE(pipeline_config_from_json(j).detector.cluster.merge_across_bands);
+  j["detector"]["cluster"]["merge_across_bands"] = "yes";
+  EXPECT_THROW(pipeline_config_from_json(j), std::invalid_argument);
+}
+
 TEST_F(BundleTest, BayesOnlyBundleHasNoFusion) {
   const BundleContents b = random_bundle(false);
   write_bundle(path("bayes.h5"), b);

@@ -71,6 +71,19 @@ TEST_F(DetectorCv, FoldsPartitionTheFramesAndPoolTheirScores) {
   for (int k = 1; k <= 3; ++k)
     EXPECT_TRUE(std::filesystem::exists(path("cv") + "/fold-" + std::to_string(k) + "/detector.h5"));
   EXPECT_THROW(pipeline::run_detector_cv(job, 7), std::invalid_argument) << "more folds than frames";
+
+  // Initial weights: every fold starts from them (the folds once ignored
+  // them and trained from the seed's initialisation alone, bit for bit).
+  pipeline::TrainDetectorJob from_init = job;
+  from_init.init = path("cv") + "/fold-1/detector.h5";
+  from_init.train.out_dir = path("cv-init");
+  const pipeline::DetectorCvResult ri = pipeline::run_detector_cv(from_init, 3);
+  for (size_t k = 0; k < 3; ++k) {
+    ASSERT_EQ(ri.folds[k].probs.size(), r.folds[k].probs.size());
+    EXPECT_NE(ri.folds[k].probs, r.folds[k].probs) << "fold " << k << " ignored the initial weights";
+  }
+  from_init.init = path("no-such.h5");
+  EXPECT_ANY_THROW(pipeline::run_detector_cv(from_init, 3));
 }
 
 // The sample in the repository (no ../shared needed): 30 frames with labels
