@@ -42,7 +42,7 @@ json detector_train_json(const DetectorTrainConfig& t) {
   if (t.augment)
     augment = {{"yaw", a.yaw}, {"scale", {a.scale_min, a.scale_max}}, {"jitter_sigma", a.jitter_sigma},
                {"dropout_max", a.dropout_max}, {"occlusion_prob", a.occlusion_prob},
-               {"occlusion_max", a.occlusion_max}, {"min_points", a.min_points}};
+               {"occlusion_max", a.occlusion_max}, {"min_points", a.min_points}, {"mirror_prob", a.mirror_prob}};
   return {{"epochs", t.epochs}, {"lr", t.lr}, {"lr_decay", t.lr_decay}, {"batch", t.batch},
           {"steps_per_epoch", t.steps_per_epoch}, {"clip", t.clip_grad_norm}, {"weight_decay", t.weight_decay},
           {"ema", t.ema}, {"dropout", t.dropout}, {"class_balance", t.class_balance},

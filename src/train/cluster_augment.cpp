@@ -61,6 +61,7 @@ ClusterAugmentConfig no_augmentation() {
   c.jitter_sigma = 0.0f;
   c.dropout_max = 0.0f;
   c.occlusion_prob = 0.0f;
+  c.mirror_prob = 0.0f;
   return c;
 }
 
@@ -87,6 +88,8 @@ void augment_cluster(const std::vector<float>& points, const ClusterAugmentConfi
   }
   centre_points(out);
   if (cfg.yaw) rotate_yaw(out, rng.uniform(-kPi, kPi));
+  if (cfg.mirror_prob > 0 && rng.uniform() < cfg.mirror_prob)
+    for (size_t i = 0; i < out.size() / 3; ++i) out[3 * i + 1] = -out[3 * i + 1];
   if (cfg.scale_max != 1.0f || cfg.scale_min != 1.0f) {
     const float s = rng.uniform(cfg.scale_min, cfg.scale_max);
     for (float& v : out) v *= s;

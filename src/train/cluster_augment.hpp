@@ -4,7 +4,9 @@
 // (rotation about z), it is a slightly different object (scaling), the range
 // noise differs (jitter), some returns are lost (point dropout), and
 // something between the sensor and the object hides part of it (occlusion:
-// an azimuth wedge of the cluster, as seen from the sensor, goes missing).
+// an azimuth wedge of the cluster, as seen from the sensor, goes missing),
+// and cars, people, bicycles and the structures around them come in mirror
+// images (a reflection across the vertical plane through the centroid).
 // The result is centred on its centroid, the detector's input normalisation.
 #include <vector>
 
@@ -21,6 +23,10 @@ struct ClusterAugmentConfig {
   float occlusion_prob = 0.3f;  // chance that a wedge is cut out
   float occlusion_max = 0.5f;   // at most this fraction of the cluster's azimuth span
   int min_points = 8;           // dropout and occlusion never leave fewer
+  // Chance of the mirror image (y -> -y after the rotation). Frame-level CV
+  // on the KITTI sample: car recall +0.03 to +0.06 in every setting measured
+  // (docs/DESIGN.md, "Clusters across band boundaries").
+  float mirror_prob = 0.5f;
 };
 
 // No change but centring: what evaluation and the plain (no --augment) run see.

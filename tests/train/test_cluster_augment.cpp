@@ -66,6 +66,35 @@ TEST(ClusterAugment, YawKeepsHeightAndHorizontalRadius) {
   EXPECT_TRUE(moved);
 }
 
+// The mirror image: y negated about the centroid, x and z kept; at 0.5 both
+// the image and the original come out.
+TEST(ClusterAugment, MirrorNegatesYAboutTheCentroid) {
+  const auto in = box_cluster();
+  std::vector<float> centred = in, out;
+  centre_points(centred);
+  ClusterAugmentConfig cfg = no_augmentation();
+  cfg.mirror_prob = 1.0f;
+  nn::Rng rng(5);
+  augment_cluster(in, cfg, rng, out);
+  ASSERT_EQ(out.size(), centred.size());
+  bool changed = false;
+  for (size_t i = 0; i < out.size() / 3; ++i) {
+    EXPECT_EQ(out[3 * i], centred[3 * i]);
+    EXPECT_EQ(out[3 * i + 1], -centred[3 * i + 1]);
+    EXPECT_EQ(out[3 * i + 2], centred[3 * i + 2]);
+    changed |= std::abs(centred[3 * i + 1]) > 1e-3f;
+  }
+  EXPECT_TRUE(changed);
+  cfg.mirror_prob = 0.5f;
+  int mirrored = 0;
+  for (int k = 0; k < 200; ++k) {
+    augment_cluster(in, cfg, rng, out);
+    mirrored += out == centred ? 0 : 1;
+  }
+  EXPECT_GT(mirrored, 70);
+  EXPECT_LT(mirrored, 130);
+}
+
 TEST(ClusterAugment, ScalingWithinItsRange) {
   const auto in = box_cluster();
   std::vector<float> centred = in, out;
