@@ -100,7 +100,7 @@ std::vector<StageTime> run_experiment(const ExperimentConfig& c) {
                           {"groundtruth", gt_in}, {"settings", experiment_settings_json(c)["fusion"]},
                           {"background_fraction", c.background_fraction}, {"seed", c.seed},
                           {"detector_max_points", mapping::DetectorConfig{}.max_points_per_cluster},
-                       {"band_merge", mapping::ClusterConfig{}.merge_across_bands}};
+                          {"band_merge", mapping::ClusterConfig{}.merge_across_bands}};
   times.push_back(run_stage("train fusion", fusion_dir, fusion_in, [&](bool resume) {
     return train_fusion_stage(c, root, det_weights, gt_dir, fusion_dir, resume);
   }));
