@@ -99,10 +99,10 @@ void link_points(const data::Scan& scan, const std::vector<int32_t>& idx, const 
 
   // split >= 0: only pairs with one element of `sets` below split and one at or above it.
   std::vector<int32_t> cell_pos(m);  // element of `sets` of each point in cell order
-  std::vector<uint8_t> side(m, 0);
+  std::vector<uint8_t> side(split >= 0 ? m : 0);
   for (size_t k = 0; k < m; ++k) {
     cell_pos[k] = pos[keyed[k].second];
-    side[k] = split >= 0 && cell_pos[k] >= split;
+    if (split >= 0) side[k] = cell_pos[k] >= split;
   }
   auto link = [&](int32_t b0, int32_t e0, int32_t b1, int32_t e1, bool same) {
     for (int32_t i = b0; i < e0; ++i) {
@@ -175,29 +175,22 @@ std::vector<int32_t> range_bands(const data::Scan& scan, const std::vector<uint8
 std::vector<Cluster> cluster_scan(const data::Scan& scan, const std::vector<uint8_t>& skip,
                                   const ClusterConfig& config) {
   const auto bands = points_per_band(scan, skip, config);
-  std::vector<Cluster> clusters;
-  if (!config.merge_across_bands) {
-    std::vector<int32_t> pos;
-    for (size_t k = 0; k < bands.size(); ++k) {
-      pos.resize(bands[k].size());
-      std::iota(pos.begin(), pos.end(), 0);
-      DisjointSets sets(bands[k].size());
-      link_points(scan, bands[k], pos, band_tolerance(config, static_cast<int>(k)), sets);
-      add_components(scan, bands[k], sets, config, clusters);
-    }
-    return clusters;
-  }
-  // One set over every band's points; each band linked at its own
-  // tolerance, then each boundary's shell (the points within the inner
-  // band's tolerance of the boundary on either side) at the inner band's.
+  // One set over every band's points, band after band; each band linked at
+  // its own tolerance, then (merge_across_bands) each boundary's shell (the
+  // points within the inner band's tolerance of the boundary on either
+  // side) at the inner band's. Without the merge no set spans two bands, and
+  // the clusters come band by band as the published scheme's.
   std::vector<int32_t> all, first(bands.size() + 1, 0);
   for (size_t k = 0; k < bands.size(); ++k) {
     first[k] = static_cast<int32_t>(all.size());
     all.insert(all.end(), bands[k].begin(), bands[k].end());
   }
   first[bands.size()] = static_cast<int32_t>(all.size());
-  std::vector<float> range(all.size());
-  for (size_t k = 0; k < all.size(); ++k) range[k] = scan.point(all[k]).norm();
+  std::vector<float> range;
+  if (config.merge_across_bands) {
+    range.resize(all.size());
+    for (size_t k = 0; k < all.size(); ++k) range[k] = scan.point(all[k]).norm();
+  }
   DisjointSets sets(all.size());
   std::vector<int32_t> pos, shell, shell_pos;
   float outer = 0.0f;
@@ -207,7 +200,7 @@ std::vector<Cluster> cluster_scan(const data::Scan& scan, const std::vector<uint
     std::iota(pos.begin(), pos.end(), first[k]);
     link_points(scan, bands[k], pos, tol, sets);
     outer += config.band_widths[k];
-    if (k + 1 == bands.size()) break;
+    if (!config.merge_across_bands || k + 1 == bands.size()) continue;
     shell.clear();
     shell_pos.clear();
     for (int32_t p = first[k]; p < first[k + 2]; ++p)
@@ -217,6 +210,7 @@ std::vector<Cluster> cluster_scan(const data::Scan& scan, const std::vector<uint
       }
     link_points(scan, shell, shell_pos, tol, sets, first[k + 1]);  // pairs across the boundary only
   }
+  std::vector<Cluster> clusters;
   add_components(scan, all, sets, config, clusters);
   return clusters;
 }
@@ -244,22 +238,12 @@ std::vector<Cluster> cluster_reference(const data::Scan& scan, const std::vector
     tree->setInputCloud(clouds[k]);
     pcl::EuclideanClusterExtraction<pcl::PointXYZ> ec;
     ec.setClusterTolerance(band_tolerance(config, static_cast<int>(k)));
-    // With the merge, every component (sizes are checked after joining).
-    ec.setMinClusterSize(config.merge_across_bands ? 1 : config.min_cluster_size);
-    ec.setMaxClusterSize(config.merge_across_bands ? std::numeric_limits<int>::max() : config.max_cluster_size);
+    // Every component: sizes are checked after any joining.
+    ec.setMinClusterSize(1);
+    ec.setMaxClusterSize(std::numeric_limits<int>::max());
     ec.setSearchMethod(tree);
     ec.setInputCloud(clouds[k]);
     ec.extract(found[k]);
-  }
-  std::vector<Cluster> clusters;
-  if (!config.merge_across_bands) {
-    for (size_t k = 0; k < nb; ++k)
-      for (const auto& f : found[k]) {
-        std::vector<int32_t> members;
-        for (int j : f.indices) members.push_back(index[k][j]);
-        clusters.push_back(make_cluster(scan, std::move(members)));
-      }
-    return clusters;
   }
   // Components numbered over all bands; comp_of[k][j]: component of cloud k's point j.
   std::vector<std::vector<int32_t>> comp_of(nb);
@@ -272,7 +256,7 @@ std::vector<Cluster> cluster_reference(const data::Scan& scan, const std::vector
     }
   }
   DisjointSets sets(static_cast<size_t>(ncomp));
-  for (size_t k = 0; k + 1 < nb; ++k) {
+  for (size_t k = 0; config.merge_across_bands && k + 1 < nb; ++k) {
     if (clouds[k]->empty() || clouds[k + 1]->empty()) continue;
     pcl::search::KdTree<pcl::PointXYZ> outer_tree;
     outer_tree.setInputCloud(clouds[k + 1]);
@@ -285,6 +269,7 @@ std::vector<Cluster> cluster_reference(const data::Scan& scan, const std::vector
         if (d2[h] < static_cast<float>(tol * tol)) sets.unite(comp_of[k][j], comp_of[k + 1][hits[h]]);
     }
   }
+  std::vector<Cluster> clusters;
   std::vector<std::vector<int32_t>> members(static_cast<size_t>(ncomp));
   for (size_t k = 0; k < nb; ++k)
     for (size_t j = 0; j < index[k].size(); ++j) members[sets.find(comp_of[k][j])].push_back(index[k][j]);
