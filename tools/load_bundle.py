@@ -59,7 +59,10 @@ class PointNet(nn.Module):
         return f"pointnet/{'-'.join(map(str, p))}/{'-'.join(map(str, o))}/{k}"
 
     def forward(self, points, segment, num_segments):
-        """points [N, 3] centred per cluster, segment [N] in [0, S) (negative:
+        """points [N, 3] per cluster in the detector's input frame (x, y
+        centred on the cluster's mean; z measured from the ground under it
+        where the bundle's config has detector.z_from_ground, centred
+        otherwise), segment [N] in [0, S) (negative:
         skipped) -> features [S, 256], logits [S, classes]. An empty cluster
         pools to 0."""
         h = points

@@ -20,13 +20,14 @@ struct ExperimentOptions {
   int days = 14, scans_per_day = 0, azimuth_steps = 0, fusion_epochs = -1, detector_epochs = -1,
       finetune_epochs = -1, per_class = -1, bucket_pool = -1;
   size_t test_stride = 1;
-  bool progress = true, estimate_poses = false, mntd_sweep = true;
+  bool progress = true, estimate_poses = false, mntd_sweep = true, z_from_ground = false;
 };
 
 void run(const ExperimentOptions& o) {
   pipeline::ExperimentConfig c = pipeline::experiment_preset(o.preset);
   c.out_dir = o.out;
   c.data_root = o.data;
+  c.z_from_ground = o.z_from_ground;
   if (o.per_class > 0) c.pretrain_per_class = o.per_class;
   // Pretraining source: the shipped KITTI sample unless --kitti names another folder.
   if (o.pretrain == "sim") {
@@ -88,6 +89,8 @@ void add_experiment(CLI::App& app) {
   cmd->add_option("--kitti", o->kitti, "KITTI object training folder for pretraining (default: the shipped sample, "
                   "data/kitti_object_sample/training)")->check(CLI::ExistingDirectory);
   cmd->add_option("--mix-sim", o->mix_sim, "kitti+sim: simulated clusters per class (default: --per-class)");
+  cmd->add_flag("--z-from-ground", o->z_from_ground,
+                "Detector input z measured from the ground under each cluster (train detector's default)");
   cmd->add_option("--train-days", o->train_days, "Training days")->capture_default_str();
   cmd->add_option("--test-days", o->test_days, "Test days")->capture_default_str();
   cmd->add_option("--mntd", o->mntd, "Nap-LSTM MNTD at test time")->capture_default_str();

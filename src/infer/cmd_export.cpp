@@ -9,6 +9,7 @@
 #include "data/class_map.hpp"
 #include "infer/commands.hpp"
 #include "mapping/bundle.hpp"
+#include "mapping/detector.hpp"
 #include "mapping/mntd.hpp"
 #include "mapping/semantic_map.hpp"
 #include "nn/weights_io.hpp"
@@ -47,7 +48,7 @@ void run_export(const ExportOptions& o) {
     throw std::invalid_argument("export: --fusion-type " + o.config.fusion + " needs --fusion weights");
 
   mapping::BundleContents b = mapping::BundleContents::with_default_models(!o.fusion.empty());
-  nn::load_weights(o.detector, *b.detector_store, b.detector->architecture());
+  const nn::WeightsMeta detector_meta = nn::load_weights(o.detector, *b.detector_store, b.detector->architecture());
   if (b.fusion) nn::load_weights(o.fusion, *b.fusion_store, b.fusion->architecture());
   if (o.class_map.empty()) {
     b.class_map_yaml = class_map_yaml(data::default_semantickitti_class_map());
@@ -56,6 +57,9 @@ void run_export(const ExportOptions& o) {
     b.class_map_yaml = read_text(o.class_map);
   }
   b.config = o.config;
+  // The detector's input frame is the one it was trained with.
+  if (const auto it = detector_meta.attributes.find("input_normalisation"); it != detector_meta.attributes.end())
+    b.config.detector.z_from_ground = mapping::detector_input_from_attribute(it->second, o.detector);
   mapping::write_bundle(o.out, b);
   spdlog::info("wrote {}: detector {}{}, fusion '{}', MNTD {}, cells of {} m", o.out, b.detector->architecture(),
                b.fusion ? ", fusion " + b.fusion->architecture() : std::string(" (no fusion network)"), o.config.fusion,

@@ -90,6 +90,8 @@ void add_train(CLI::App& app) {
                 "No augmentation (rotation about z, scaling, jitter, point dropout, occlusion): clusters only centred");
   det->add_flag("!--no-band-merge", opts->mapping.detector.cluster.merge_across_bands,
                 "Cluster each range band alone (the published scheme): objects across a band boundary are cut in two");
+  det->add_flag("!--z-centred", opts->mapping.detector.z_from_ground,
+                "Centre z on the cluster's mean like x and y (detectors before the height above the ground)");
   det->add_flag("!--quiet", opts->train.progress, "No progress bar");
   det->callback([opts, det, cv_folds] {
     // The paper's fine-tuning: lr 0.001 for 10 epochs, unless given.

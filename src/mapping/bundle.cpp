@@ -108,6 +108,7 @@ nlohmann::json pipeline_config_json(const PipelineConfig& c) {
               {"max_cluster_size", d.cluster.max_cluster_size},
               {"merge_across_bands", d.cluster.merge_across_bands}}},
             {"max_points_per_cluster", d.max_points_per_cluster},
+            {"z_from_ground", d.z_from_ground},
             {"unclustered_background_prob", d.unclustered_background_prob}}},
           {"map",
            {{"resolution", o.resolution},
@@ -151,6 +152,9 @@ PipelineConfig pipeline_config_from_json(const nlohmann::json& j) {
   if (cluster.is_object() && cluster.contains("merge_across_bands"))
     get(cluster, cw, "merge_across_bands", k.merge_across_bands);
   get(det, "detector.", "max_points_per_cluster", c.detector.max_points_per_cluster);
+  // Bundles written before the ground-relative input centred every coordinate.
+  c.detector.z_from_ground = false;
+  if (det.is_object() && det.contains("z_from_ground")) get(det, "detector.", "z_from_ground", c.detector.z_from_ground);
   get(det, "detector.", "unclustered_background_prob", c.detector.unclustered_background_prob);
   OccupancyConfig& o = c.occupancy;
   get(map, "map.", "resolution", o.resolution);

@@ -14,6 +14,7 @@
 // size belong to no cluster.
 #include <Eigen/Core>
 #include <cstdint>
+#include <limits>
 #include <vector>
 
 #include "data/types.hpp"
@@ -43,6 +44,9 @@ struct Cluster {
   std::vector<int32_t> indices;  // into the scan, ascending
   Eigen::Vector3f min, max;      // axis-aligned box
   Eigen::Vector3f centroid;
+  // z of the ground under the cluster (ground_level; NaN until
+  // Detector::segment sets it): where its height is measured from.
+  float ground_z = std::numeric_limits<float>::quiet_NaN();
 };
 
 // The distance tolerance of band k.

@@ -19,9 +19,10 @@ bool finite_point(const data::Scan& scan, size_t i) {
 
 // The network's input: every cluster's points (network_points) centred on
 // their own mean, accumulated in double as centre_points() does for the
-// training batches, so a cluster looks the same at training and run time.
+// training batches, so a cluster looks the same at training and run time;
+// with z_from_ground, z is measured from the cluster's ground_z instead.
 //   points [N, 3], segment [N] in [0, S)
-void network_input(const data::Scan& scan, const std::vector<Cluster>& clusters, int max_points,
+void network_input(const data::Scan& scan, const std::vector<Cluster>& clusters, int max_points, bool z_from_ground,
                    nn::Tensor* points, std::vector<int32_t>* segment) {
   std::vector<std::vector<int32_t>> chosen(clusters.size());
   size_t n = 0;
@@ -40,6 +41,7 @@ void network_input(const data::Scan& scan, const std::vector<Cluster>& clusters,
       for (int k = 0; k < 3; ++k) c[k] += scan.xyz[3 * i + k];
     float mean[3];
     for (int k = 0; k < 3; ++k) mean[k] = static_cast<float>(c[k] / static_cast<double>(idx.size()));
+    if (z_from_ground) mean[2] = clusters[s].ground_z;
     for (int32_t i : idx)
       for (int k = 0; k < 3; ++k) *out++ = scan.xyz[3 * i + k] - mean[k];
     segment->insert(segment->end(), idx.size(), static_cast<int32_t>(s));
@@ -59,7 +61,21 @@ Detector::Detector(const std::string& weights_path, const DetectorConfig& config
 }
 
 void Detector::load(const std::string& weights_path) {
-  nn::load_weights(weights_path, *store_, model_->architecture());
+  const nn::WeightsMeta meta = nn::load_weights(weights_path, *store_, model_->architecture());
+  const auto it = meta.attributes.find("input_normalisation");
+  if (it != meta.attributes.end()) config_.z_from_ground = detector_input_from_attribute(it->second, weights_path);
+}
+
+std::string detector_input_attribute(bool z_from_ground) {
+  return z_from_ground ? "x, y centred on the cluster centroid, z above the ground under the cluster"
+                       : "points centred on the cluster centroid";
+}
+
+bool detector_input_from_attribute(const std::string& value, const std::string& path) {
+  if (value == detector_input_attribute(true)) return true;
+  if (value == detector_input_attribute(false)) return false;
+  throw nn::WeightsError(path + ": unknown detector input_normalisation '" + value + "' (this build knows '" +
+                                   detector_input_attribute(true) + "' and '" + detector_input_attribute(false) + "')");
 }
 
 std::vector<int32_t> Detector::network_points(const Cluster& cluster, int max_points) {
@@ -91,12 +107,14 @@ ScanDetection Detector::segment(const data::Scan& scan, const DetectorConfig& co
 
   // Ground removal
   auto t0 = Clock::now();
-  std::vector<uint8_t> ground = ground_mask(s, config.ground);
+  GroundPlanes planes;
+  std::vector<uint8_t> ground = ground_mask(s, config.ground, &planes);
   d.timings.ground_ms = ms_since(t0);
 
   // Adaptive clustering of the non-ground points
   t0 = Clock::now();
   d.clusters = cluster_scan(s, ground, config.cluster);
+  for (Cluster& c : d.clusters) c.ground_z = ground_level(s, planes, c.indices);
   if (!all_finite) {
     for (Cluster& c : d.clusters)
       for (int32_t& i : c.indices) i = finite[i];  // monotone: stays ascending
@@ -124,7 +142,7 @@ ScanDetection Detector::detect(const data::Scan& scan) const {
   if (S > 0) {
     nn::Tensor points, features, probs;
     std::vector<int32_t> segment_ids;
-    network_input(scan, d.clusters, config_.max_points_per_cluster, &points, &segment_ids);
+    network_input(scan, d.clusters, config_.max_points_per_cluster, config_.z_from_ground, &points, &segment_ids);
     model_->infer(points, segment_ids, S, &features, &probs);
     std::copy(features.data(), features.data() + S * F, d.features.data());
     std::copy(probs.data(), probs.data() + S * C, d.probs.data());

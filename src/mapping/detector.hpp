@@ -26,6 +26,14 @@ struct DetectorConfig {
   // point wall costs as much as a car. 0: all points. 64 keeps a paper-preset
   // scan within 50 ms (docs/DESIGN.md, "The network's input cap").
   int max_points_per_cluster = 64;
+  // The network's input frame: x, y centred on the cluster's mean and z
+  // measured from the ground under the cluster (Cluster::ground_z), so the
+  // network sees whether an object stands on the road or floats above it
+  // (frame-level CV on the KITTI sample: car recall 0.63 -> 0.79, pedestrian
+  // 0.53 -> 0.78; docs/DESIGN.md, "Height above the ground"). Off: every
+  // coordinate centred on the mean (detectors trained before; their weight
+  // files and bundles say so, and load with it off).
+  bool z_from_ground = true;
   // The background observation's class probabilities: background gets this,
   // the other classes share the rest evenly.
   float unclustered_background_prob = 0.97f;
@@ -50,11 +58,19 @@ struct ScanDetection {
   int32_t row(size_t i) const { return cluster_of[i] >= 0 ? cluster_of[i] : static_cast<int32_t>(clusters.size()); }
 };
 
+// The input frame as detector weight files record it (their meta attribute
+// "input_normalisation"), and back: a file without the attribute is taken as
+// the current default; one with an unknown value is an error naming it.
+std::string detector_input_attribute(bool z_from_ground);
+bool detector_input_from_attribute(const std::string& value, const std::string& path);
+
 class Detector {
  public:
   // An untrained network (seeded initialisation): load() or store() fills it.
   explicit Detector(const DetectorConfig& config = {}, uint64_t seed = 1);
-  // Loads detector weights (architecture checked); nn::WeightsError naming the file.
+  // Loads detector weights (architecture checked); nn::WeightsError naming the
+  // file. The file's input frame (detector_input_attribute) sets
+  // config().z_from_ground.
   Detector(const std::string& weights_path, const DetectorConfig& config = {});
 
   void load(const std::string& weights_path);
@@ -71,6 +87,7 @@ class Detector {
   static std::vector<int32_t> network_points(const Cluster& cluster, int max_points);
 
   const DetectorConfig& config() const { return config_; }
+  void set_z_from_ground(bool on) { config_.z_from_ground = on; }
   const nn::PointNet& model() const { return *model_; }
   nn::PointNet& model() { return *model_; }
   nn::ParamStore& store() { return *store_; }

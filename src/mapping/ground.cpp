@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <deque>
+#include <limits>
 #include <numbers>
 
 namespace roctomap::mapping {
@@ -70,7 +71,7 @@ Plane fit_cell(const data::Scan& scan, std::vector<int32_t> idx, const GroundCon
 
 }  // namespace
 
-std::vector<uint8_t> ground_mask(const data::Scan& scan, const GroundConfig& config) {
+std::vector<uint8_t> ground_mask(const data::Scan& scan, const GroundConfig& config, GroundPlanes* out_planes) {
   const size_t n = scan.size();
   const int side = std::max(1, static_cast<int>(std::ceil(2.0f * config.grid_radius / config.cell_size)));
   auto cell_coord = [&](float v) {
@@ -148,7 +149,45 @@ std::vector<uint8_t> ground_mask(const data::Scan& scan, const GroundConfig& con
     const Plane& plane = planes[cell_of[i]];
     mask[i] = plane.valid && plane.height(scan.point(i)) < config.distance_threshold ? 1 : 0;
   }
+  if (out_planes) {
+    out_planes->grid_radius = config.grid_radius;
+    out_planes->cell_size = config.cell_size;
+    out_planes->side = side;
+    out_planes->planes.resize(planes.size());
+    for (size_t c = 0; c < planes.size(); ++c)
+      out_planes->planes[c] = planes[c].valid ? Eigen::Vector4f(planes[c].n.x(), planes[c].n.y(), planes[c].n.z(), planes[c].d)
+                                              : Eigen::Vector4f::Zero();
+  }
   return mask;
+}
+
+float GroundPlanes::z_at(float x, float y) const {
+  if (side <= 0 || planes.empty() || !std::isfinite(x) || !std::isfinite(y))
+    return std::numeric_limits<float>::quiet_NaN();
+  auto coord = [&](float v) {
+    return static_cast<int>(std::clamp(std::floor((v + grid_radius) / cell_size), 0.0f, static_cast<float>(side - 1)));
+  };
+  const Eigen::Vector4f& p = planes[static_cast<size_t>(coord(y)) * side + coord(x)];
+  if (p.z() <= 0) return std::numeric_limits<float>::quiet_NaN();
+  return -(p.x() * x + p.y() * y + p.w()) / p.z();
+}
+
+float ground_level(const data::Scan& scan, const GroundPlanes& planes, const std::vector<int32_t>& indices) {
+  double sum = 0;
+  size_t found = 0;
+  float lowest = std::numeric_limits<float>::infinity(), below = 0;
+  for (int32_t i : indices) {
+    const float x = scan.xyz[3 * i], y = scan.xyz[3 * i + 1], z = scan.xyz[3 * i + 2];
+    lowest = std::min(lowest, z);
+    const float g = planes.z_at(x, y);
+    if (!std::isfinite(g)) continue;
+    sum += g, ++found;
+    below = std::min(below, z - g);
+  }
+  // A plane above a point of the object (fitted partly on the object's own
+  // lowest points, where it hides the ground around it) is too high by at
+  // least that much.
+  return found ? static_cast<float>(sum / static_cast<double>(found)) + below : lowest;
 }
 
 }  // namespace roctomap::mapping

@@ -15,6 +15,7 @@
 //      nearest cell that has one.
 // A point is ground when it lies less than `distance_threshold` above its
 // cell's plane (points below it are ground too: road noise, reflections).
+#include <Eigen/Core>
 #include <cstdint>
 #include <vector>
 
@@ -37,7 +38,28 @@ struct GroundConfig {
   float max_step = 0.4f;        // metres above the neighbours' prediction (median) rejects the plane
 };
 
-// [n] 1 for ground points of `scan`, 0 otherwise.
-std::vector<uint8_t> ground_mask(const data::Scan& scan, const GroundConfig& config = {});
+// The planes ground_mask fitted, one per grid cell (a cell without a plane
+// of its own has its nearest neighbour's): what the detector measures a
+// cluster's height from (detector.hpp, `z_from_ground`).
+struct GroundPlanes {
+  float grid_radius = 0, cell_size = 1;
+  int side = 0;
+  std::vector<Eigen::Vector4f> planes;  // [side * side] n.x, n.y, n.z, d (n . p + d = 0); n.z = 0: none
+  // z of the plane under (x, y) (the border cell's beyond the grid); NaN
+  // where there is none (no cell of the scan has a plane).
+  float z_at(float x, float y) const;
+};
+
+// [n] 1 for ground points of `scan`, 0 otherwise; with `planes`, also the
+// planes that decided it.
+std::vector<uint8_t> ground_mask(const data::Scan& scan, const GroundConfig& config = {},
+                                 GroundPlanes* planes = nullptr);
+
+// The ground level under the points `indices` of `scan`: the mean of the
+// planes' z under them, lowered by the depth of the deepest point below its
+// plane (an object never stands in the ground: such a plane was fitted on
+// the object's own lowest points); where there is no plane (a scan without
+// ground), their lowest z, as if the object stood on its lowest point.
+float ground_level(const data::Scan& scan, const GroundPlanes& planes, const std::vector<int32_t>& indices);
 
 }  // namespace roctomap::mapping

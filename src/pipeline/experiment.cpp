@@ -70,7 +70,8 @@ std::vector<StageTime> run_experiment(const ExperimentConfig& c) {
   const json pre_in = {{"kitti", c.kitti_dir}, {"kitti_frames", c.kitti_frames}, {"per_class", c.pretrain_per_class},
                        {"mix_sim", c.kitti_dir.empty() ? 0 : c.pretrain_mix_sim},
                        {"train", detector_train_json(c.pretrain)}, {"max_points", SyntheticObjectConfig{}.max_points},
-                       {"band_merge", mapping::ClusterConfig{}.merge_across_bands}};
+                       {"band_merge", mapping::ClusterConfig{}.merge_across_bands},
+                       {"z_from_ground", c.z_from_ground}};
   times.push_back(run_stage("pretrain detector", pre_dir, pre_in,
                             [&](bool resume) { return pretrain_detector_stage(c, pre_dir, resume); }));
   const std::string pre_weights = (fs::path(pre_dir) / "detector.h5").string();
@@ -80,7 +81,8 @@ std::vector<StageTime> run_experiment(const ExperimentConfig& c) {
   const json det_in = {{"pretrained", core::file_fingerprint(pre_weights)}, {"data", data_fp}, {"days", train_days},
                        {"scan_stride", c.finetune_scan_stride}, {"train", detector_train_json(c.finetune)},
                        {"max_points", SyntheticObjectConfig{}.max_points},
-                       {"band_merge", mapping::ClusterConfig{}.merge_across_bands}};
+                       {"band_merge", mapping::ClusterConfig{}.merge_across_bands},
+                       {"z_from_ground", c.z_from_ground}};
   times.push_back(run_stage("fine-tune detector", det_dir, det_in, [&](bool resume) {
     return finetune_detector_stage(c, root, pre_weights, det_dir, resume);
   }));

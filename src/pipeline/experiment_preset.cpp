@@ -54,6 +54,7 @@ json experiment_settings_json(const ExperimentConfig& c) {
           {"data", c.data_root.empty() ? "simulated" : c.data_root},
           {"kitti", c.kitti_dir},
           {"pretrain_mix_sim", c.pretrain_mix_sim},
+          {"z_from_ground", c.z_from_ground},
           {"train_days", c.train_days},
           {"test_days", c.test_days},
           {"seed", c.seed},

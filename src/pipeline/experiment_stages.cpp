@@ -91,6 +91,7 @@ json pretrain_detector_stage(const ExperimentConfig& c, const std::string& dir, 
   job.kitti_frames = c.kitti_frames;
   job.mix_sim_per_class = c.kitti_dir.empty() ? 0 : c.pretrain_mix_sim;
   job.per_class = c.pretrain_per_class;
+  job.mapping.detector.z_from_ground = c.z_from_ground;
   job.val_fraction = 0.2f;  // the first fifth of the clusters
   const TrainDetectorResult r = run_train_detector(job);
   return {{"samples", r.samples}, {"val_accuracy", r.val.accuracy}, {"val_mean_accuracy", r.val.mean_accuracy}};
@@ -108,6 +109,7 @@ json finetune_detector_stage(const ExperimentConfig& c, const std::string& root,
   job.data_root = root;
   job.days = c.train_days;
   job.mapping.scan_stride = static_cast<int>(c.finetune_scan_stride);
+  job.mapping.detector.z_from_ground = c.z_from_ground;
   const TrainDetectorResult r = run_train_detector(job);
   return {{"samples", r.samples}, {"samples_per_class", r.mapping.samples_per_class},
           {"val_accuracy", r.val.accuracy}, {"val_mean_accuracy", r.val.mean_accuracy}};

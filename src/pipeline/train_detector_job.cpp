@@ -10,6 +10,7 @@
 #include "data/day_list.hpp"
 #include "data/kitti_object.hpp"
 #include "data/semantickitti.hpp"
+#include "mapping/detector.hpp"
 #include "nn/models/pointnet.hpp"
 #include "nn/weights_io.hpp"
 #include "pipeline/stage.hpp"
@@ -102,16 +103,35 @@ void write_summary(const std::string& dir, const TrainDetectorResult& r) {
   core::write_text_atomic((std::filesystem::path(dir) / "summary.json").string(), summary.dump(2) + "\n");
 }
 
+// The training configuration, in the input frame of the job's detector.
+DetectorTrainConfig train_config(const TrainDetectorJob& job) {
+  DetectorTrainConfig cfg = job.train;
+  cfg.z_from_ground = job.mapping.detector.z_from_ground;
+  return cfg;
+}
+
+// job.init into the store: its architecture, and its input frame when it
+// records one, must be the job's.
+void load_init(const TrainDetectorJob& job, nn::ParamStore& store, const nn::PointNet& model) {
+  const nn::WeightsMeta meta = nn::load_weights(job.init, store, model.architecture());
+  const auto it = meta.attributes.find("input_normalisation");
+  if (it != meta.attributes.end() &&
+      mapping::detector_input_from_attribute(it->second, job.init) != job.mapping.detector.z_from_ground)
+    throw nn::WeightsError(job.init + ": the initial weights were trained on '" + it->second + "', this training uses '" +
+                           mapping::detector_input_attribute(job.mapping.detector.z_from_ground) +
+                           "' (--z-centred chooses the centred frame)");
+}
+
 }  // namespace
 
 TrainDetectorResult run_train_detector(const TrainDetectorJob& job) {
-  const DetectorTrainConfig& cfg = job.train;
+  const DetectorTrainConfig cfg = train_config(job);
   nn::ParamStore store;
   nn::PointNet model(store);
   nn::Rng rng(cfg.seed);
   model.init(rng);
   if (!job.init.empty()) {
-    nn::load_weights(job.init, store, model.architecture());
+    load_init(job, store, model);
     spdlog::info("initial weights from {}", job.init);
   }
   TrainDetectorResult r;
@@ -140,7 +160,7 @@ TrainDetectorResult run_train_detector(const TrainDetectorJob& job) {
   spdlog::info("{} training and {} validation clusters", train.size(), val.size());
 
   r.history = train_detector(model, train, val, cfg);
-  r.val = evaluate_clusters(model, val, cfg.batch);
+  r.val = evaluate_clusters(model, val, cfg.batch, cfg.z_from_ground);
   write_summary(cfg.out_dir, r);
   spdlog::info("validation: overall accuracy {:.3f}, mean accuracy {:.3f}", r.val.accuracy, r.val.mean_accuracy);
   spdlog::info("wrote {}/detector.h5, metrics.csv, summary.json", cfg.out_dir);
@@ -184,15 +204,15 @@ DetectorCvResult run_detector_cv(const TrainDetectorJob& job, int folds) {
     add_simulated(job, train);
     spdlog::info("fold {}/{}: {} frames held out, {} training and {} test clusters", k + 1, folds, held.size(),
                  train.size(), test.size());
-    DetectorTrainConfig cfg = job.train;
+    DetectorTrainConfig cfg = train_config(job);
     cfg.out_dir = (fs::path(job.train.out_dir) / ("fold-" + std::to_string(k + 1))).string();
     nn::ParamStore store;
     nn::PointNet model(store);
     nn::Rng rng(cfg.seed);
     model.init(rng);
-    if (!job.init.empty()) nn::load_weights(job.init, store, model.architecture());
+    if (!job.init.empty()) load_init(job, store, model);
     train_detector(model, train, test, cfg);
-    ClusterEval ev = evaluate_clusters(model, test, cfg.batch);
+    ClusterEval ev = evaluate_clusters(model, test, cfg.batch, cfg.z_from_ground);
     spdlog::info("fold {}: overall accuracy {:.3f}, mean accuracy {:.3f}", k + 1, ev.accuracy, ev.mean_accuracy);
     for (int t = 0; t < kNumClasses; ++t)
       for (int p = 0; p < kNumClasses; ++p) r.pooled.confusion[t][p] += ev.confusion[t][p];

@@ -49,6 +49,11 @@ void bind_detection(py::module_& m) {
         for (const mapping::Cluster& c : d.clusters) v.insert(v.end(), {c.centroid.x(), c.centroid.y(), c.centroid.z()});
         return take(std::move(v), {d.num_clusters(), 3});
       }, "(S, 3) float32 cluster centroids, sensor frame")
+      .def_property_readonly("ground_levels", [](const mapping::ScanDetection& d) {
+        std::vector<float> v;
+        for (const mapping::Cluster& c : d.clusters) v.push_back(c.ground_z);
+        return take(std::move(v), {d.num_clusters()});
+      }, "(S,) float32 z of the ground under each cluster, sensor frame: the network's z is measured from it")
       .def_property_readonly("boxes", [](const mapping::ScanDetection& d) {
         std::vector<float> v;
         for (const mapping::Cluster& c : d.clusters)
@@ -88,7 +93,10 @@ void bind_models(py::module_& m) {
            py::arg("weights"), "From detector weights (roctomap train detector), default detector settings")
       .def("detect", &detect, py::arg("points"),
            "Detection of one scan: an (N, 4) float32 array (x, y, z, intensity; or (N, 3)) or a Scan")
-      .def_property_readonly("architecture", [](const mapping::Detector& d) { return d.model().architecture(); });
+      .def_property_readonly("architecture", [](const mapping::Detector& d) { return d.model().architecture(); })
+      .def_property_readonly("z_from_ground", [](const mapping::Detector& d) { return d.config().z_from_ground; },
+                             "True: the network's z is measured from the ground under the cluster (ground_levels); "
+                             "False: centred on the cluster's mean like x and y");
 
   py::class_<pipeline::FusionModel, FusionPtr>(m, "FusionLstm", "The fusion network shared by all cells (Nap-LSTM)")
       .def(py::init([](const std::string& path) {

@@ -66,7 +66,7 @@ ClusterAugmentConfig no_augmentation() {
 }
 
 void augment_cluster(const std::vector<float>& points, const ClusterAugmentConfig& cfg, nn::Rng& rng,
-                     std::vector<float>& out) {
+                     std::vector<float>& out, float ground_z) {
   out.assign(points.begin(), points.end());
   // Occlusion first: it depends on where the sensor is.
   if (cfg.occlusion_prob > 0 && rng.uniform() < cfg.occlusion_prob) occlude(out, cfg, rng);
@@ -86,7 +86,7 @@ void augment_cluster(const std::vector<float>& points, const ClusterAugmentConfi
       });
     }
   }
-  centre_points(out);
+  centre_points(out, ground_z);
   if (cfg.yaw) rotate_yaw(out, rng.uniform(-kPi, kPi));
   if (cfg.mirror_prob > 0 && rng.uniform() < cfg.mirror_prob)
     for (size_t i = 0; i < out.size() / 3; ++i) out[3 * i + 1] = -out[3 * i + 1];

@@ -7,7 +7,8 @@
 // an azimuth wedge of the cluster, as seen from the sensor, goes missing),
 // and cars, people, bicycles and the structures around them come in mirror
 // images (a reflection across the vertical plane through the centroid).
-// The result is centred on its centroid, the detector's input normalisation.
+// The result is in the detector's input frame (centre_points).
+#include <limits>
 #include <vector>
 
 #include "nn/rng.hpp"
@@ -32,9 +33,11 @@ struct ClusterAugmentConfig {
 // No change but centring: what evaluation and the plain (no --augment) run see.
 ClusterAugmentConfig no_augmentation();
 
-// `out` = the augmented, centred copy of `points` ([n, 3], sensor frame).
-// `out` is reused: no allocation once it has grown.
+// `out` = the augmented, centred copy of `points` ([n, 3], sensor frame;
+// z measured from `ground_z` where it is finite, centre_points). Scaling is
+// about the centroid's vertical axis and the ground, so a scaled object
+// still stands where it stood. `out` is reused: no allocation once it has grown.
 void augment_cluster(const std::vector<float>& points, const ClusterAugmentConfig& cfg, nn::Rng& rng,
-                     std::vector<float>& out);
+                     std::vector<float>& out, float ground_z = std::numeric_limits<float>::quiet_NaN());
 
 }  // namespace roctomap

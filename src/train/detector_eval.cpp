@@ -95,7 +95,7 @@ ClusterEval evaluate_detector_on_kitti(const mapping::Detector& detector, const 
   const int max_points = detector.config().max_points_per_cluster;
   kc.max_points = max_points > 0 ? max_points : kc.clusters.max_cluster_size;
   const std::vector<ObjectSample> samples = kitti_object_samples(training_dir, kc, /*seed=*/1, max_frames, stats);
-  return evaluate_clusters(detector.model(), samples, 32);
+  return evaluate_clusters(detector.model(), samples, 32, detector.config().z_from_ground);
 }
 
 nlohmann::json detector_eval_json(const ClusterEval& ev) {

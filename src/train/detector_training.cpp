@@ -3,7 +3,9 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <limits>
 
+#include "mapping/detector.hpp"
 #include "nn/optim.hpp"
 #include "nn/weights_io.hpp"
 #include "core/classes.hpp"
@@ -47,9 +49,9 @@ void swap_values(nn::ParamStore& store, nn::Tensor& other) {
   std::swap_ranges(v.data(), v.data() + v.numel(), other.data());
 }
 
-nn::WeightsMeta detector_meta(const nn::PointNet& model) {
+nn::WeightsMeta detector_meta(const nn::PointNet& model, bool z_from_ground) {
   return trained_model_meta(model.architecture(), "detector", "input_normalisation",
-                            "points centred on the cluster centroid");
+                            mapping::detector_input_attribute(z_from_ground));
 }
 
 // loss.png and accuracy.png beside metrics.csv.
@@ -63,18 +65,20 @@ std::vector<CurvePlot> detector_curves() {
 }  // namespace
 
 ClusterBatch make_batch(const std::vector<ObjectSample>& set, const std::vector<size_t>& order,
-                        size_t first, size_t last, nn::Rng* rng, const ClusterAugmentConfig& augmentation) {
+                        size_t first, size_t last, nn::Rng* rng, const ClusterAugmentConfig& augmentation,
+                        bool z_from_ground) {
   ClusterBatch b;
   // Augmentation changes the point counts: the clusters go through one
   // buffer, then into the batch tensor.
   std::vector<float> all, pts;
   for (size_t i = first; i < last; ++i) {
     const ObjectSample& s = set[order[i]];
+    const float ground_z = z_from_ground ? s.ground_z : std::numeric_limits<float>::quiet_NaN();
     if (rng) {
-      augment_cluster(s.points, augmentation, *rng, pts);
+      augment_cluster(s.points, augmentation, *rng, pts, ground_z);
     } else {
       pts = s.points;
-      centre_points(pts);
+      centre_points(pts, ground_z);
     }
     all.insert(all.end(), pts.begin(), pts.end());
     b.segment.insert(b.segment.end(), pts.size() / 3, static_cast<int32_t>(i - first));
@@ -85,7 +89,8 @@ ClusterBatch make_batch(const std::vector<ObjectSample>& set, const std::vector<
   return b;
 }
 
-ClusterEval evaluate_clusters(const nn::PointNet& model, const std::vector<ObjectSample>& set, int batch) {
+ClusterEval evaluate_clusters(const nn::PointNet& model, const std::vector<ObjectSample>& set, int batch,
+                              bool z_from_ground) {
   ClusterEval ev;
   ev.confusion.assign(kNumClasses, std::vector<int64_t>(kNumClasses, 0));
   std::vector<size_t> order(set.size());
@@ -94,7 +99,7 @@ ClusterEval evaluate_clusters(const nn::PointNet& model, const std::vector<Objec
   int64_t counted = 0;
   for (size_t first = 0; first < set.size(); first += batch) {
     const size_t last = std::min(set.size(), first + batch);
-    ClusterBatch b = make_batch(set, order, first, last, nullptr);
+    ClusterBatch b = make_batch(set, order, first, last, nullptr, {}, z_from_ground);
     nn::Tensor features, probs;
     model.infer(b.points, b.segment, static_cast<int64_t>(last - first), &features, &probs);
     for (size_t k = 0; k < last - first; ++k) {
@@ -162,7 +167,8 @@ std::vector<DetectorEpoch> train_detector(nn::PointNet& model, const std::vector
     int64_t correct = 0, seen = 0;
     for (size_t bi = 0; bi < nbatches; ++bi) {
       const size_t first = bi * cfg.batch, last = std::min(order.size(), first + cfg.batch);
-      ClusterBatch b = make_batch(train, order, first, last, cfg.augment ? &rng : nullptr, cfg.augmentation);
+      ClusterBatch b =
+          make_batch(train, order, first, last, cfg.augment ? &rng : nullptr, cfg.augmentation, cfg.z_from_ground);
       core::GovernedThreads::Unit unit(threads, static_cast<double>(b.segment.size()));
       store.zero_grad();
       nn::PointNet::Output out = model.forward(&tape, b.points, b.segment, static_cast<int64_t>(last - first),
@@ -192,7 +198,7 @@ std::vector<DetectorEpoch> train_detector(nn::PointNet& model, const std::vector
     e.train_accuracy = static_cast<double>(correct) / seen;
     if (!val.empty()) {
       if (adam.averaging()) swap_values(store, adam.average());
-      record_validation(e, evaluate_clusters(model, val, cfg.batch));
+      record_validation(e, evaluate_clusters(model, val, cfg.batch, cfg.z_from_ground));
       if (adam.averaging()) swap_values(store, adam.average());
     }
     e.seconds = bar.elapsed_seconds();
@@ -203,13 +209,13 @@ std::vector<DetectorEpoch> train_detector(nn::PointNet& model, const std::vector
       bar.finish(status);
     }
     nn::CheckpointInfo info;
-    info.meta = detector_meta(model);
+    info.meta = detector_meta(model, cfg.z_from_ground);
     info.epoch = epoch + 1;
     log.end_epoch(e, info, store, adam);
   }
   // The trained model is the average (the checkpoint keeps both for resume).
   if (adam.averaging()) swap_values(store, adam.average());
-  nn::save_weights(final_path, store, detector_meta(model));
+  nn::save_weights(final_path, store, detector_meta(model, cfg.z_from_ground));
   return log.history();
 }
 

@@ -39,6 +39,9 @@ struct DetectorTrainConfig {
   int steps_per_epoch = 40;    // mini-batches an epoch; 0: one pass over the clusters
   bool augment = true;         // off: clusters only centred
   ClusterAugmentConfig augmentation;
+  // The input frame (mapping::DetectorConfig::z_from_ground): z measured
+  // from each sample's ground_z; recorded in the weight file. Off: centred.
+  bool z_from_ground = true;
   uint64_t seed = 1;
   // Output: DIR/checkpoint.h5 (every epoch), DIR/detector.h5 (final),
   // DIR/metrics.csv (one row per epoch), DIR/loss.png and DIR/accuracy.png.
@@ -75,7 +78,8 @@ struct ClusterEval {
   std::vector<int32_t> labels;
   std::vector<float> probs;
 };
-ClusterEval evaluate_clusters(const nn::PointNet& model, const std::vector<ObjectSample>& set, int batch);
+ClusterEval evaluate_clusters(const nn::PointNet& model, const std::vector<ObjectSample>& set, int batch,
+                              bool z_from_ground = true);
 
 // Trains `model` (whose store is initialised, or restored when resuming) and
 // returns the metrics of every epoch so far (resumed epochs included).
@@ -84,7 +88,9 @@ std::vector<DetectorEpoch> train_detector(nn::PointNet& model, const std::vector
                                           const DetectorTrainConfig& cfg);
 
 // Packs clusters [first, last) of `set` (in `order`) into one batch:
-// centred points [N, 3], segment ids and labels; augmented when `rng` is given.
+// points in the input frame [N, 3] (z from each sample's ground_z with
+// z_from_ground, centred otherwise), segment ids and labels; augmented when
+// `rng` is given.
 struct ClusterBatch {
   nn::Tensor points;
   std::vector<int32_t> segment;
@@ -92,6 +98,6 @@ struct ClusterBatch {
 };
 ClusterBatch make_batch(const std::vector<ObjectSample>& set, const std::vector<size_t>& order,
                         size_t first, size_t last, nn::Rng* rng = nullptr,
-                        const ClusterAugmentConfig& augmentation = {});
+                        const ClusterAugmentConfig& augmentation = {}, bool z_from_ground = true);
 
 }  // namespace roctomap

@@ -54,6 +54,8 @@ std::vector<ObjectSample> kitti_object_samples(const std::string& training_dir, 
     }
     const bool boxes = config.samples != KittiSamples::Clusters;
     const bool clusters = config.samples != KittiSamples::Boxes;
+    mapping::GroundPlanes planes;
+    const std::vector<uint8_t> ground = mapping::ground_mask(scan, config.ground, &planes);
     if (boxes) {
       // Objects: the points of each box.
       std::vector<std::vector<int32_t>> per_box(frame.boxes.size());
@@ -63,10 +65,10 @@ std::vector<ObjectSample> kitti_object_samples(const std::string& training_dir, 
         if (static_cast<int>(per_box[b].size()) < config.min_object_points) continue;
         out.push_back(take(scan, per_box[b], frame.box_class[b], config.max_points, rng));
         out.back().source = index;
+        out.back().ground_z = mapping::ground_level(scan, planes, per_box[b]);
         ++st.samples_per_class[frame.box_class[b]];
       }
     }
-    const std::vector<uint8_t> ground = mapping::ground_mask(scan, config.ground);
     for (const mapping::Cluster& c : mapping::cluster_scan(scan, ground, config.clusters)) {
       int label = kIgnoreLabel;
       if (clusters) {
@@ -90,6 +92,7 @@ std::vector<ObjectSample> kitti_object_samples(const std::string& training_dir, 
       }
       out.push_back(take(scan, c.indices, label, config.max_points, rng));
       out.back().source = index;
+      out.back().ground_z = mapping::ground_level(scan, planes, c.indices);
       ++st.samples_per_class[label];
     }
     ++st.frames;

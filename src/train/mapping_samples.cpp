@@ -44,6 +44,7 @@ std::vector<ObjectSample> scan_cluster_samples(const data::Scan& scan, const Map
     }
     ObjectSample s;
     s.label = y;
+    s.ground_z = c.ground_z;
     const std::vector<int32_t> idx = mapping::Detector::network_points(c, config.detector.max_points_per_cluster);
     s.points.reserve(3 * idx.size());
     for (int32_t i : idx) s.points.insert(s.points.end(), &scan.xyz[3 * i], &scan.xyz[3 * i] + 3);

@@ -8,6 +8,8 @@
 namespace roctomap {
 namespace {
 
+constexpr float kSensorHeight = 1.7f;  // m above the ground
+
 constexpr float kPi = 3.14159265358979f;
 
 // A surface point generator in the object frame: returns a point and its
@@ -99,14 +101,17 @@ SurfacePoint background_point(int kind, const float* dims, nn::Rng& rng) {
 
 }  // namespace
 
-void centre_points(std::vector<float>& pts) {
+void centre_points(std::vector<float>& pts, float ground_z) {
   const size_t n = pts.size() / 3;
   if (n == 0) return;
   double c[3] = {0, 0, 0};
   for (size_t i = 0; i < n; ++i)
     for (int k = 0; k < 3; ++k) c[k] += pts[3 * i + k];
+  float mean[3];
+  for (int k = 0; k < 3; ++k) mean[k] = static_cast<float>(c[k] / n);
+  if (std::isfinite(ground_z)) mean[2] = ground_z;
   for (size_t i = 0; i < n; ++i)
-    for (int k = 0; k < 3; ++k) pts[3 * i + k] -= static_cast<float>(c[k] / n);
+    for (int k = 0; k < 3; ++k) pts[3 * i + k] -= mean[k];
 }
 
 void rotate_yaw(std::vector<float>& pts, float yaw) {
@@ -121,6 +126,7 @@ void rotate_yaw(std::vector<float>& pts, float yaw) {
 ObjectSample simulate_object(int label, const SyntheticObjectConfig& cfg, nn::Rng& rng) {
   ObjectSample out;
   out.label = label;
+  out.ground_z = -kSensorHeight;
   const float range = cfg.min_range + (cfg.max_range - cfg.min_range) * rng.uniform() * rng.uniform();
   const float bearing = rng.uniform(-kPi, kPi), yaw = rng.uniform(-kPi, kPi);
   const float scale = rng.uniform(0.85f, 1.15f);
@@ -142,7 +148,7 @@ ObjectSample simulate_object(int label, const SyntheticObjectConfig& cfg, nn::Rn
     }
     // Object frame -> sensor frame.
     const float wx = cx + cyaw * s.p[0] - syaw * s.p[1], wy = cy + syaw * s.p[0] + cyaw * s.p[1];
-    const float wz = s.p[2] - 1.7f;  // sensor 1.7 m above the ground
+    const float wz = s.p[2] - kSensorHeight;
     const float nx = cyaw * s.n[0] - syaw * s.n[1], ny = syaw * s.n[0] + cyaw * s.n[1], nz = s.n[2];
     // Keep surfaces facing the sensor (self-occlusion).
     const float r = std::sqrt(wx * wx + wy * wy + wz * wz);

@@ -3,6 +3,7 @@
 // distance: points on the surfaces facing the sensor, thinned with range, with
 // range noise. Used to pretrain the detector where no KITTI directory is given.
 #include <cstdint>
+#include <limits>
 #include <vector>
 
 #include "nn/rng.hpp"
@@ -13,6 +14,10 @@ struct ObjectSample {
   std::vector<float> points;  // [n, 3] x, y, z in the sensor frame
   int label = 0;              // Class
   int64_t source = -1;        // the frame it was cut from (KITTI frame number); -1: none
+  // z of the ground under the object in the sensor frame (mapping::ground_level,
+  // or what a simulation knows): the network's z is measured from it. NaN:
+  // none known, z is centred on the mean like x and y.
+  float ground_z = std::numeric_limits<float>::quiet_NaN();
 };
 
 struct SyntheticObjectConfig {
@@ -33,8 +38,9 @@ ObjectSample simulate_object(int label, const SyntheticObjectConfig& cfg, nn::Rn
 std::vector<ObjectSample> simulate_object_set(int per_class, const SyntheticObjectConfig& cfg,
                                               uint64_t seed);
 
-// Centres a cluster on its centroid (the detector's input normalisation).
-void centre_points(std::vector<float>& points);
+// The detector's input normalisation: x and y centred on the cluster's
+// centroid, z measured from `ground_z` (centred too where it is NaN).
+void centre_points(std::vector<float>& points, float ground_z = std::numeric_limits<float>::quiet_NaN());
 
 // Rotates a cluster about the z axis (augmentation).
 void rotate_yaw(std::vector<float>& points, float yaw);

@@ -138,6 +138,22 @@ TEST_F(BundleTest, BandMergeTravelsAndOlderBundlesClusterBandByBand) {
   EXPECT_THROW(pipeline_config_from_json(j), std::invalid_argument);
 }
 
+// The detector's input frame travels too; a bundle written before it
+// (detectors trained on centred clusters) runs centred.
+TEST_F(BundleTest, InputFrameTravelsAndOlderBundlesRunCentred) {
+  const BundleContents b = BundleContents::with_default_models(false);
+  ASSERT_TRUE(b.config.detector.z_from_ground);
+  nlohmann::json j = pipeline_config_json(b.config);
+  EXPECT_TRUE(j["detector"]["z_from_ground"].get<bool>());
+  EXPECT_TRUE(pipeline_config_from_json(j).detector.z_from_ground);
+  j["detector"]["z_from_ground"] = false;
+  EXPECT_FALSE(pipeline_config_from_json(j).detector.z_from_ground);
+  j["detector"].erase("z_from_ground");
+  EXPECT_FALSE(pipeline_config_from_json(j).detector.z_from_ground);
+  j["detector"]["z_from_ground"] = 1.5;
+  EXPECT_THROW(pipeline_config_from_json(j), std::invalid_argument);
+}
+
 TEST_F(BundleTest, BayesOnlyBundleHasNoFusion) {
   const BundleContents b = random_bundle(false);
   write_bundle(path("bayes.h5"), b);

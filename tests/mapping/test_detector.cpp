@@ -42,14 +42,15 @@ float max_abs_diff(const float* a, const float* b, int64_t n) {
   return d;
 }
 
-// The reference: one cluster through make_batch (centred on its centroid)
-// and PointNet::infer alone.
+// The reference: one cluster through make_batch (x, y centred on its
+// centroid, z from its ground level) and PointNet::infer alone.
 void infer_alone(const Detector& det, const data::Scan& scan, const Cluster& c, nn::Tensor* features,
                  nn::Tensor* probs) {
   ObjectSample s;
   for (int32_t i : Detector::network_points(c, det.config().max_points_per_cluster))
     s.points.insert(s.points.end(), {scan.xyz[3 * i], scan.xyz[3 * i + 1], scan.xyz[3 * i + 2]});
-  const ClusterBatch b = make_batch({s}, {0}, 0, 1, nullptr);
+  s.ground_z = c.ground_z;
+  const ClusterBatch b = make_batch({s}, {0}, 0, 1, nullptr, {}, det.config().z_from_ground);
   det.model().infer(b.points, b.segment, 1, features, probs);
 }
 
@@ -102,6 +103,45 @@ TEST(Detector, CentringIsOnTheClusterNotTheSensorFrame) {
   det.model().infer(nn::Tensor::from(a.xyz, nn::Shape{static_cast<int64_t>(a.size()), 3}), seg, 1, &fa, &pa);
   det.model().infer(nn::Tensor::from(b.xyz, nn::Shape{static_cast<int64_t>(b.size()), 3}), seg, 1, &fb, &pb);
   EXPECT_GT(max_abs_diff(pa.data(), pb.data(), kNumClasses), 1e-3f);
+}
+
+// z_from_ground: the network sees how high a cluster stands above the ground
+// under it. The whole scene raised by 0.7 m (ground too) changes nothing; the
+// pole alone raised by 1 m (floating above the same ground) changes its
+// probabilities, except with every coordinate centred.
+TEST(Detector, HeightIsMeasuredFromTheGround) {
+  data::Scan scan;
+  const size_t ground = make_scene(scan);
+  auto pole_of = [](const ScanDetection& d) {
+    for (int64_t s = 0; s < d.num_clusters(); ++s)
+      if (std::abs(d.clusters[s].centroid.x() + 5.0f) < 0.5f && std::abs(d.clusters[s].centroid.y() - 5.0f) < 0.5f)
+        return s;
+    return int64_t{-1};
+  };
+  data::Scan raised = scan, floating = scan;
+  for (size_t i = 0; i < scan.size(); ++i) raised.xyz[3 * i + 2] += 0.7f;
+  for (size_t i = ground; i < scan.size(); ++i)
+    if (std::abs(scan.xyz[3 * i] + 5.0f) < 0.01f && std::abs(scan.xyz[3 * i + 1] - 5.0f) < 0.01f)
+      floating.xyz[3 * i + 2] += 1.0f;
+  for (bool from_ground : {true, false}) {
+    DetectorConfig cfg;
+    cfg.z_from_ground = from_ground;
+    const Detector det(cfg, 7);
+    const ScanDetection d = det.detect(scan), dr = det.detect(raised), df = det.detect(floating);
+    const int64_t p = pole_of(d), pr = pole_of(dr), pf = pole_of(df);
+    ASSERT_GE(p, 0);
+    ASSERT_GE(pr, 0);
+    ASSERT_GE(pf, 0);
+    EXPECT_NEAR(d.clusters[p].ground_z, -1.7f, 0.02f);
+    EXPECT_NEAR(dr.clusters[pr].ground_z, -1.0f, 0.02f);
+    EXPECT_NEAR(df.clusters[pf].ground_z, -1.7f, 0.02f) << "the ground under the floating pole is the same";
+    EXPECT_LT(max_abs_diff(d.probs.data() + p * kNumClasses, dr.probs.data() + pr * kNumClasses, kNumClasses), 1e-4f);
+    const float moved = max_abs_diff(d.probs.data() + p * kNumClasses, df.probs.data() + pf * kNumClasses, kNumClasses);
+    if (from_ground)
+      EXPECT_GT(moved, 1e-3f) << "a pole 1 m above the ground should look different";
+    else
+      EXPECT_LT(moved, 1e-5f) << "centred, the floating pole is the same cluster";
+  }
 }
 
 TEST(Detector, NetworkPointsAtAnEvenStride) {
@@ -203,6 +243,39 @@ TEST(Detector, NonFinitePointsAreInNoClusterAndChangeNothingElse) {
 }
 
 using DetectorFiles = roctomap::testing::TempDirTest;
+
+// A weight file records the input frame it was trained with, and the
+// detector runs in that frame; a file without the record runs in the
+// configured one; an unknown record is an error naming the file.
+TEST_F(DetectorFiles, TheWeightFileSetsTheInputFrame) {
+  Detector trained({}, 11);
+  nn::WeightsMeta meta;
+  meta.architecture = trained.model().architecture();
+  const std::string f = path("detector.h5");
+  for (bool from_ground : {false, true}) {
+    meta.attributes["input_normalisation"] = detector_input_attribute(from_ground);
+    nn::save_weights(f, trained.store(), meta);
+    EXPECT_EQ(Detector(f).config().z_from_ground, from_ground);
+    DetectorConfig other;
+    other.z_from_ground = !from_ground;
+    EXPECT_EQ(Detector(f, other).config().z_from_ground, from_ground) << "the file wins over the configuration";
+  }
+  meta.attributes.erase("input_normalisation");
+  nn::save_weights(f, trained.store(), meta);
+  DetectorConfig centred;
+  centred.z_from_ground = false;
+  EXPECT_FALSE(Detector(f, centred).config().z_from_ground);
+  EXPECT_TRUE(Detector(f).config().z_from_ground);
+  meta.attributes["input_normalisation"] = "points in the sensor frame";
+  nn::save_weights(f, trained.store(), meta);
+  try {
+    Detector d(f);
+    ADD_FAILURE() << "loaded a detector of an unknown input frame";
+  } catch (const nn::WeightsError& e) {
+    EXPECT_NE(std::string(e.what()).find(f), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("points in the sensor frame"), std::string::npos) << e.what();
+  }
+}
 
 TEST_F(DetectorFiles, LoadsItsOwnWeightsAndRefusesAnotherArchitecture) {
   data::Scan scan;

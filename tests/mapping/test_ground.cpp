@@ -32,6 +32,7 @@ struct Street {
   data::Scan scan;
   std::vector<uint8_t> is_ground;  // [n] truth
   std::vector<float> height;       // [n] above the street under the point
+  std::vector<std::vector<int32_t>> objects;  // the points of each box and cylinder
 };
 
 void add(Street& s, float x, float y, float h, bool ground) {
@@ -56,7 +57,10 @@ Street make_street(uint32_t seed) {
   const float boxes[][5] = {{8, 2, 4.2f, 1.8f, 1.5f},  {-12, -3, 4.5f, 1.9f, 1.6f}, {20, -4, 4.0f, 1.7f, 1.4f},
                             {-25, 3, 6.0f, 2.4f, 2.8f}, {3, -9, 4.0f, 1.8f, 1.5f},   {15, 9, 2.0f, 2.0f, 1.0f},
                             {-6, 10, 3.0f, 1.0f, 2.0f}, {30, 1, 4.2f, 1.8f, 1.5f}};
+  auto begin_object = [&] { s.objects.emplace_back(); };
   for (const auto& b : boxes) {
+    begin_object();
+    const size_t first = s.scan.size();
     const int n = static_cast<int>(300 * b[2] * b[4]);
     for (int k = 0; k < n; ++k) {
       const float h = b[4] * u(rng), t = u(rng) - 0.5f;
@@ -67,15 +71,19 @@ Street make_street(uint32_t seed) {
     }
     for (int k = 0; k < 200; ++k)  // top
       add(s, b[0] + (u(rng) - 0.5f) * b[2], b[1] + (u(rng) - 0.5f) * b[3], b[4], false);
+    for (size_t i = first; i < s.scan.size(); ++i) s.objects.back().push_back(static_cast<int32_t>(i));
   }
   // Cylinders: centre (x, y), radius, height
   const float cylinders[][4] = {{5, -5, 0.3f, 1.8f}, {-4, 7, 0.1f, 4.0f}, {12, 7.5f, 0.25f, 1.7f},
                                 {-18, -8, 0.3f, 1.8f}, {25, -10, 0.15f, 3.0f}};
-  for (const auto& c : cylinders)
+  for (const auto& c : cylinders) {
+    begin_object();
     for (int k = 0; k < 400; ++k) {
       const float a = 2.0f * std::numbers::pi_v<float> * u(rng);
+      s.objects.back().push_back(static_cast<int32_t>(s.scan.size()));
       add(s, c[0] + c[2] * std::cos(a), c[1] + c[2] * std::sin(a), c[3] * u(rng), false);
     }
+  }
   return s;
 }
 
@@ -115,6 +123,50 @@ TEST(Ground, SlopedStreetWithCurbAndObjects) {
     EXPECT_GT(curb_recall, 0.95) << "seed " << seed;
     EXPECT_GT(rejection, 0.95) << "seed " << seed;
   }
+}
+
+// The detector measures a cluster's height from ground_level: on the sloped
+// street it must find the road under every object, wherever it stands on
+// the slope or the curb: within 8 cm of the street's height at the object's
+// centroid (6 cm measured; the planes of cells holding objects sit up to
+// 11 cm high, their seeds include the objects' lowest points, and the level
+// is lowered to the deepest point below them), and not the object's lowest
+// point (on a 5-degree slope a 4 m car's downhill end is 17 cm below its
+// centre). On the open road the planes are the road within the noise.
+TEST(Ground, GroundLevelIsTheRoadUnderEachObject) {
+  const Street s = make_street(7);
+  GroundPlanes planes;
+  ground_mask(s.scan, {}, &planes);
+  ASSERT_EQ(planes.planes.size(), static_cast<size_t>(planes.side * planes.side));
+  for (size_t o = 0; o < s.objects.size(); ++o) {
+    const std::vector<int32_t>& idx = s.objects[o];
+    double cx = 0, cy = 0;
+    float lowest = 1e9f;
+    for (int32_t i : idx) cx += s.scan.xyz[3 * i], cy += s.scan.xyz[3 * i + 1], lowest = std::min(lowest, s.scan.xyz[3 * i + 2]);
+    cx /= idx.size(), cy /= idx.size();
+    const float level = ground_level(s.scan, planes, idx);
+    const float road = street_z(static_cast<float>(cx), static_cast<float>(cy));
+    EXPECT_NEAR(level, road, 0.08f) << "object " << o;
+    if (o < 8 && o != 5 && o != 6) {  // the boxes 4 m long or more along the slope
+      EXPECT_GT(level - lowest, 0.1f) << "object " << o << ": not its lowest point";
+    }
+    std::printf("object %zu: ground level %+.3f m from the road (lowest point %+.3f)\n", o, level - road, lowest - road);
+  }
+  for (const auto& [x, y] : {std::pair{-35.0f, -20.0f}, {40.0f, 15.0f}, {0.0f, 30.0f}, {-10.0f, -30.0f}})
+    EXPECT_NEAR(planes.z_at(x, y), street_z(x, y), 0.05f) << x << ", " << y;
+}
+
+// Without any ground plane (too few points for one), an object stands on its
+// lowest point, and the planes answer NaN.
+TEST(Ground, GroundLevelWithoutPlanesIsTheLowestPoint) {
+  data::Scan scan;
+  scan.xyz = {5, 0, -0.5f, 5, 0.2f, 0.3f, 5.1f, 0, -0.9f};
+  GroundPlanes planes;
+  ground_mask(scan, {}, &planes);
+  EXPECT_TRUE(std::isnan(planes.z_at(5, 0)));
+  EXPECT_FLOAT_EQ(ground_level(scan, planes, {0, 1, 2}), -0.9f);
+  EXPECT_FLOAT_EQ(ground_level(scan, planes, {0, 1}), -0.5f);
+  EXPECT_TRUE(std::isnan(GroundPlanes{}.z_at(0, 0)));
 }
 
 TEST(Ground, EmptyAndTinyScans) {

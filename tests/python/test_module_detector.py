@@ -2,7 +2,9 @@
 
 Reference: tools/load_bundle.py's PyTorch PointNet on the bundle of the
 same weights, fed each cluster's network points (every point, or 64 at an
-even stride) centred on their mean; probabilities and features must agree
+even stride) with x, y centred on their mean and z measured from the
+cluster's ground level (the bundle's detector.z_from_ground; centred too
+without it); probabilities and features must agree
 to a relative error of 1e-4. Errors must carry the command line's message.
 """
 import importlib.util
@@ -69,6 +71,8 @@ def test_detect_against_pytorch(rm, tiny, day):
                 idx = idx[(np.arange(MAX_POINTS) * len(idx)) // MAX_POINTS]
             p = scan.xyz[idx]
             mean = p.astype(np.float64).mean(axis=0).astype(np.float32)
+            if bundle.config["detector"]["z_from_ground"]:
+                mean[2] = d.ground_levels[k]
             points.append(p - mean)
             segment.append(np.full(len(idx), k))
         with torch.no_grad():

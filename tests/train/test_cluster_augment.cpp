@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "train/cluster_augment.hpp"
 #include "train/synthetic_objects.hpp"
@@ -64,6 +65,33 @@ TEST(ClusterAugment, YawKeepsHeightAndHorizontalRadius) {
     moved |= std::abs(out[3 * i] - centred[3 * i]) > 1e-3f;
   }
   EXPECT_TRUE(moved);
+}
+
+// With a ground level, z is measured from it (x, y still centred), and the
+// scaling keeps the object on the ground: its lowest point scales about z = 0.
+TEST(ClusterAugment, HeightIsMeasuredFromTheGround) {
+  const auto in = box_cluster();
+  const float ground_z = -1.9f;
+  std::vector<float> centred = in, framed = in, out;
+  centre_points(centred);
+  centre_points(framed, ground_z);
+  const auto mean = centroid(in);
+  for (size_t i = 0; i < in.size() / 3; ++i) {
+    EXPECT_EQ(framed[3 * i], centred[3 * i]);
+    EXPECT_EQ(framed[3 * i + 1], centred[3 * i + 1]);
+    EXPECT_FLOAT_EQ(framed[3 * i + 2], in[3 * i + 2] - ground_z);
+  }
+  EXPECT_GT(std::abs(mean[2] - ground_z), 0.5) << "the test can tell the two frames apart";
+  nn::Rng rng(3);
+  augment_cluster(in, no_augmentation(), rng, out, ground_z);
+  EXPECT_EQ(out, framed);
+  ClusterAugmentConfig cfg = no_augmentation();
+  cfg.scale_min = cfg.scale_max = 1.1f;
+  augment_cluster(in, cfg, rng, out, ground_z);
+  for (size_t i = 0; i < in.size() / 3; ++i) EXPECT_NEAR(out[3 * i + 2], 1.1f * framed[3 * i + 2], 1e-5f);
+  // NaN: the former frame, every coordinate centred.
+  augment_cluster(in, no_augmentation(), rng, out, std::numeric_limits<float>::quiet_NaN());
+  EXPECT_EQ(out, centred);
 }
 
 // The mirror image: y negated about the centroid, x and z kept; at 0.5 both

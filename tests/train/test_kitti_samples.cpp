@@ -4,6 +4,8 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
+#include <cstdio>
 
 #include "common/data_testing.hpp"
 #include "data/kitti_object.hpp"
@@ -74,4 +76,27 @@ TEST(KittiSamples, ClustersLabelledByMajority) {
   EXPECT_GE(clusters_st.samples_per_class[kBackground], boxes_st.samples_per_class[kBackground]);
   // Every sample has the minimum number of points.
   for (const ObjectSample& s : clusters) ASSERT_GE(s.points.size() / 3, 10u);
+}
+
+// Every sample knows the ground under it (the network's z is measured from
+// it). KITTI's lidar is 1.73 m above a mostly flat road: the objects' ground
+// levels lie around -1.73 m in the sensor frame (measured medians: cars
+// -1.66, pedestrians -1.56 (sidewalks), cyclists -1.70 m).
+TEST(KittiSamples, EverySampleKnowsTheGroundUnderIt) {
+  SKIP_WITHOUT_KITTI();
+  KittiSampleConfig cfg;
+  cfg.samples = KittiSamples::ClustersAndBoxes;
+  const auto samples = kitti_object_samples(roctomap::testing::kKittiTraining, cfg, 1, 0);
+  std::vector<std::vector<float>> levels(kNumClasses);
+  for (const ObjectSample& s : samples) {
+    ASSERT_TRUE(std::isfinite(s.ground_z));
+    levels[s.label].push_back(s.ground_z);
+  }
+  for (int c = kCar; c <= kCyclist; ++c) {
+    std::vector<float>& v = levels[c];
+    ASSERT_FALSE(v.empty());
+    std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
+    std::printf("%s: median ground level %.3f m (%zu samples)\n", class_names()[c].c_str(), v[v.size() / 2], v.size());
+    EXPECT_NEAR(v[v.size() / 2], -1.73f, 0.25f) << class_names()[c];
+  }
 }
