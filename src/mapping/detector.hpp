@@ -29,8 +29,9 @@ struct DetectorConfig {
   // The network's input frame: x, y centred on the cluster's mean and z
   // measured from the ground under the cluster (Cluster::ground_z), so the
   // network sees whether an object stands on the road or floats above it
-  // (frame-level CV on the KITTI sample: car recall 0.63 -> 0.79, pedestrian
-  // 0.53 -> 0.78; docs/DESIGN.md, "Height above the ground"). Off: every
+  // (frame-level CV on the KITTI sample, seeds 1-3: background recall 0.83 ->
+  // 0.853, car 0.63 -> 0.67, pedestrian 0.58 -> 0.78; docs/DESIGN.md, "Height
+  // above the ground"). Off: every
   // coordinate centred on the mean (detectors trained before; their weight
   // files and bundles say so, and load with it off).
   bool z_from_ground = true;
@@ -59,8 +60,8 @@ struct ScanDetection {
 };
 
 // The input frame as detector weight files record it (their meta attribute
-// "input_normalisation"), and back: a file without the attribute is taken as
-// the current default; one with an unknown value is an error naming it.
+// "input_normalisation"), and back: an unknown value is a WeightsError naming
+// `path`. (A file without the attribute runs in the configured frame.)
 std::string detector_input_attribute(bool z_from_ground);
 bool detector_input_from_attribute(const std::string& value, const std::string& path);
 
@@ -87,7 +88,6 @@ class Detector {
   static std::vector<int32_t> network_points(const Cluster& cluster, int max_points);
 
   const DetectorConfig& config() const { return config_; }
-  void set_z_from_ground(bool on) { config_.z_from_ground = on; }
   const nn::PointNet& model() const { return *model_; }
   nn::PointNet& model() { return *model_; }
   nn::ParamStore& store() { return *store_; }
