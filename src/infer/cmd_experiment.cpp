@@ -20,7 +20,7 @@ struct ExperimentOptions {
   int days = 14, scans_per_day = 0, azimuth_steps = 0, fusion_epochs = -1, detector_epochs = -1,
       finetune_epochs = -1, per_class = -1, bucket_pool = -1;
   size_t test_stride = 1;
-  bool progress = true, estimate_poses = false, mntd_sweep = true, z_from_ground = false;
+  bool progress = true, estimate_poses = false, mntd_sweep = true, z_from_ground = true;
 };
 
 void run(const ExperimentOptions& o) {
@@ -89,8 +89,8 @@ void add_experiment(CLI::App& app) {
   cmd->add_option("--kitti", o->kitti, "KITTI object training folder for pretraining (default: the shipped sample, "
                   "data/kitti_object_sample/training)")->check(CLI::ExistingDirectory);
   cmd->add_option("--mix-sim", o->mix_sim, "kitti+sim: simulated clusters per class (default: --per-class)");
-  cmd->add_flag("--z-from-ground", o->z_from_ground,
-                "Detector input z measured from the ground under each cluster (train detector's default)");
+  cmd->add_flag("!--z-centred", o->z_from_ground,
+                "Detector input z centred on each cluster's mean (before), not measured from the ground under it");
   cmd->add_option("--train-days", o->train_days, "Training days")->capture_default_str();
   cmd->add_option("--test-days", o->test_days, "Test days")->capture_default_str();
   cmd->add_option("--mntd", o->mntd, "Nap-LSTM MNTD at test time")->capture_default_str();

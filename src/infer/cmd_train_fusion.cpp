@@ -11,6 +11,7 @@ void add_train_fusion(CLI::App& train) {
   auto mntd = std::make_shared<std::string>("inf");
   // Parsed as a float, as always: the split compares with it (the experiment gives a double).
   auto val_fraction = std::make_shared<float>(0.1f);
+  auto select = std::make_shared<std::string>("loss");
   CLI::App* cmd = train.add_subcommand(
       "fusion",
       "Train the Recurrent-OctoMap's shared Nap-LSTM (Sec. IV-B): map the training days with the\n"
@@ -48,8 +49,12 @@ void add_train_fusion(CLI::App& train) {
       ->check(CLI::NonNegativeNumber);
   cmd->add_option("--clip", o->train.clip_grad_norm, "Gradient-norm clipping (0: off)")->capture_default_str();
   cmd->add_option("--patience", o->train.patience,
-                  "Early stopping: epochs without a better validation mean accuracy (0: off)")
+                  "Early stopping: epochs without a better validation score (--select; 0: off)")
       ->capture_default_str();
+  cmd->add_option("--select", *select,
+                  "The validation score that picks the best epoch and stops early: loss or mean-accuracy")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"loss", "mean-accuracy"}));
   cmd->add_option("--train-mntd", *mntd, "MNTD in training (the paper: inf), e.g. 1d, 100f")->capture_default_str();
   cmd->add_option("--val-fraction", *val_fraction, "Fraction of the cells held out for validation")
       ->capture_default_str()
@@ -67,8 +72,9 @@ void add_train_fusion(CLI::App& train) {
   cmd->add_flag("--class-weights,!--no-class-weights", o->train.class_weights,
                 "Weight the loss by inverse class frequency (default: plain NLL, as in the paper)");
   cmd->add_flag("!--quiet", o->train.progress, "No progress bar");
-  cmd->callback([o, mntd, val_fraction] {
+  cmd->callback([o, mntd, val_fraction, select] {
     o->train.mntd = mapping::Mntd::parse(*mntd);
+    o->train.select_by_val_loss = *select == "loss";
     o->val_fraction = *val_fraction;
     pipeline::run_train_fusion(*o);
   });

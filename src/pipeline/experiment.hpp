@@ -43,11 +43,8 @@ struct ExperimentConfig {
   std::string kitti_dir;
   int pretrain_mix_sim = 0;
   // The detector's input frame (mapping::DetectorConfig::z_from_ground) in
-  // pretraining and fine-tuning. Off here: with it on, seed 1 of the small
-  // preset put the Nap-LSTM 0.3 points behind the Bayesian update on overall
-  // accuracy (docs/DESIGN.md, "Height above the ground"); `train detector`
-  // and the mapping runtime default to it, the weights carry their frame.
-  bool z_from_ground = false;
+  // pretraining and fine-tuning; off: every coordinate centred (before).
+  bool z_from_ground = true;
   std::string train_days = "01-07", test_days = "08-14";
   uint64_t seed = 1;
   // Simulation (when data_root is empty): 0 keeps the preset's value.

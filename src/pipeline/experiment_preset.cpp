@@ -71,6 +71,7 @@ json experiment_settings_json(const ExperimentConfig& c) {
             {"bucket_pool", c.fusion.bucket_pool},
             {"packed", c.fusion.packed},
             {"patience", c.fusion.patience},
+            {"select_by_val_loss", c.fusion.select_by_val_loss},
             {"clip", c.fusion.clip_grad_norm},
             {"class_weights", c.fusion.class_weights}}},
           {"background_fraction", c.background_fraction},

@@ -282,11 +282,19 @@ FusionTrainResult train_fusion(nn::FusionLstm& model, const ObservationSet& trai
   nn::ParamStore& store = model.store();
   nn::Adam adam(store, nn::AdamOptions{.lr = cfg.lr});
   FusionTrainResult result;
-  double best_metric = -1;
+  // Higher is better: the negated loss, or the mean accuracy.
+  double best_metric = -std::numeric_limits<double>::infinity();
   int since_best = 0;
+  const std::string metric_name = cfg.select_by_val_loss ? "val_loss" : "val_mean_accuracy";
   TrainingLog<FusionEpoch> log(cfg.out_dir, fusion_curves(with_val));
   if (log.resume(cfg.resume, store, adam, model.architecture(), "fusion")) {
     const nlohmann::json es = nlohmann::json::parse(log.info().extra.at("early_stopping"));
+    // Checkpoints written before the choice selected by the mean accuracy.
+    const std::string stored = es.value("metric", std::string("val_mean_accuracy"));
+    if (stored != metric_name)
+      throw std::invalid_argument(cfg.out_dir + "/checkpoint.h5: its best epoch was chosen by " + stored +
+                                  ", this run chooses by " + metric_name + " (--select " +
+                                  (stored == "val_loss" ? "loss" : "mean-accuracy") + " resumes it)");
     result.best_epoch = es.at("best_epoch");
     best_metric = es.at("best_metric");
     since_best = es.at("since_best");
@@ -327,8 +335,9 @@ FusionTrainResult train_fusion(nn::FusionLstm& model, const ObservationSet& trai
     }
     // Early stopping: fusion.h5 always holds the best epoch so far (the
     // latest one without validation).
-    if (!with_val || e.val_mean_accuracy > best_metric) {
-      best_metric = with_val ? e.val_mean_accuracy : best_metric;
+    const double metric = cfg.select_by_val_loss ? -e.val_loss : e.val_mean_accuracy;
+    if (!with_val || metric > best_metric) {
+      best_metric = with_val ? metric : best_metric;
       result.best_epoch = e.epoch;
       since_best = 0;
       nn::save_weights(best_path, store, fusion_meta(model));
@@ -340,15 +349,15 @@ FusionTrainResult train_fusion(nn::FusionLstm& model, const ObservationSet& trai
     nn::CheckpointInfo info;
     info.meta = fusion_meta(model);
     info.epoch = epoch + 1;
-    info.extra["early_stopping"] = nlohmann::json{{"best_epoch", result.best_epoch},
+    info.extra["early_stopping"] = nlohmann::json{{"metric", metric_name},
+                                                  {"best_epoch", result.best_epoch},
                                                   {"best_metric", best_metric},
                                                   {"since_best", since_best},
                                                   {"stopped", result.stopped_early}}
                                        .dump();
     log.end_epoch(e, info, store, adam);
     if (result.stopped_early)
-      spdlog::info("early stop after epoch {}: no better validation mean accuracy since epoch {}", e.epoch,
-                   result.best_epoch);
+      spdlog::info("early stop after epoch {}: no better {} since epoch {}", e.epoch, metric_name, result.best_epoch);
   }
   result.history = log.history();
   // The model leaves with the best epoch's weights.

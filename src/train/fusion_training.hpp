@@ -56,9 +56,16 @@ struct FusionTrainConfig {
   // The training MNTD: the state resets when a sequence's gap between two
   // observations exceeds it. The paper trains with MNTD = infinity (off).
   mapping::Mntd mntd = mapping::Mntd::infinite();
-  // Early stopping on the validation mean accuracy: stop after this many
-  // epochs without improvement (0: never); fusion.h5 is the best epoch's.
+  // Early stopping: stop after this many epochs without a better validation
+  // score (0: never); fusion.h5 is the best epoch's.
   int patience = 10;
+  // The score: the validation loss (lower is better), or with false the
+  // validation mean accuracy (before). The mean accuracy over classes of a
+  // few hundred cells swings from epoch to epoch: on the small preset it
+  // once peaked at epoch 5 of a run whose loss fell to epoch 16, and that
+  // epoch-5 model lost Table I's overall accuracy to the Bayesian update
+  // (docs/DESIGN.md, "Height above the ground").
+  bool select_by_val_loss = true;
   int val_batch = 256;          // sequences per validation batch
   uint64_t seed = 1;
   // Output: DIR/checkpoint.h5 (every epoch), DIR/fusion.h5 (best epoch),

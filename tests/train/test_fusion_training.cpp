@@ -247,15 +247,20 @@ TEST_F(FusionTraining, ResumeIsBitExact) {
   EXPECT_EQ(nn::read_weights_meta(path("resumed/fusion.h5")).architecture, "lstm/8-16x2/4");
 }
 
-TEST_F(FusionTraining, EarlyStoppingKeepsTheBestEpoch) {
+// For either score (the validation loss, the default, or the mean accuracy).
+class FusionEarlyStopping : public FusionTraining, public ::testing::WithParamInterface<bool> {};
+
+TEST_P(FusionEarlyStopping, KeepsTheBestEpoch) {
   // Validation targets are the training classes shifted by one: the better
   // the model learns, the worse it validates, so the best epoch is an early
   // one and training stops `patience` epochs after it.
+  const bool by_loss = GetParam();
   const MemoryTask train = memory_task(96, 4, 10, 0.3, 21);
   const MemoryTask val = memory_task(32, 4, 10, 0.3, 22, 1);
   FusionTrainConfig cfg = quick_config(path("stop"));
   cfg.epochs = 12;
   cfg.patience = 2;
+  cfg.select_by_val_loss = by_loss;
   ParamStore store;
   FusionLstm model(store, kSmall);
   Rng rng(23);
@@ -263,13 +268,15 @@ TEST_F(FusionTraining, EarlyStoppingKeepsTheBestEpoch) {
   const FusionTrainResult r = train_fusion(model, train.set, val.set, cfg);
   ASSERT_TRUE(r.stopped_early);
   ASSERT_EQ(static_cast<int>(r.history.size()), r.best_epoch + cfg.patience);
-  double best = -1;
+  double best = -1e9;
   int best_epoch = 0;
-  for (const auto& e : r.history)
-    if (e.val_mean_accuracy > best) {
-      best = e.val_mean_accuracy;
+  for (const auto& e : r.history) {
+    const double score = by_loss ? -e.val_loss : e.val_mean_accuracy;
+    if (score > best) {
+      best = score;
       best_epoch = e.epoch;
     }
+  }
   EXPECT_EQ(r.best_epoch, best_epoch);
 
   // The weights of that epoch: a run of exactly best_epoch epochs (the
@@ -299,4 +306,21 @@ TEST_F(FusionTraining, EarlyStoppingKeepsTheBestEpoch) {
   const FusionTrainResult ra = train_fusion(am, train.set, val.set, again);
   EXPECT_EQ(ra.history.size(), r.history.size());
   EXPECT_EQ(weights_of(am), weights_of(rm));
+
+  // A checkpoint is resumed with the score it chose by, or not at all.
+  FusionTrainConfig other = again;
+  other.select_by_val_loss = !by_loss;
+  ParamStore os;
+  FusionLstm om(os, kSmall);
+  try {
+    train_fusion(om, train.set, val.set, other);
+    ADD_FAILURE() << "resumed a checkpoint chosen by another score";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("stop/checkpoint.h5"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find(by_loss ? "chosen by val_loss" : "chosen by val_mean_accuracy"),
+              std::string::npos) << e.what();
+  }
 }
+
+INSTANTIATE_TEST_SUITE_P(Score, FusionEarlyStopping, ::testing::Values(true, false),
+                         [](const ::testing::TestParamInfo<bool>& i) { return i.param ? "ValLoss" : "ValMeanAccuracy"; });
