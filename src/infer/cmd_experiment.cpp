@@ -14,13 +14,13 @@ namespace {
 
 struct ExperimentOptions {
   std::string preset = "small", out, data, kitti, pretrain = "kitti", train_days = "01-07", test_days = "08-14",
-              mntd = "1d", state_precision;
+              mntd = "1d", state_precision, fusion_select = "mean-accuracy";
   int mix_sim = -1;
   uint64_t seed = 1;
   int days = 14, scans_per_day = 0, azimuth_steps = 0, fusion_epochs = -1, detector_epochs = -1,
       finetune_epochs = -1, per_class = -1, bucket_pool = -1;
   size_t test_stride = 1;
-  bool progress = true, estimate_poses = false, mntd_sweep = true, z_from_ground = true;
+  bool progress = true, estimate_poses = false, mntd_sweep = true, z_from_ground = false;
 };
 
 void run(const ExperimentOptions& o) {
@@ -52,6 +52,7 @@ void run(const ExperimentOptions& o) {
   c.sim_azimuth_steps = o.azimuth_steps;
   c.test_scan_stride = o.test_stride;
   if (o.fusion_epochs > 0) c.fusion.epochs = o.fusion_epochs;
+  c.fusion.select_by_val_loss = o.fusion_select == "loss";
   if (o.bucket_pool >= 0) c.fusion.bucket_pool = o.bucket_pool;
   if (!o.mntd_sweep) c.mntd_sweep.clear();
   if (o.detector_epochs > 0) c.pretrain.epochs = o.detector_epochs;
@@ -89,8 +90,12 @@ void add_experiment(CLI::App& app) {
   cmd->add_option("--kitti", o->kitti, "KITTI object training folder for pretraining (default: the shipped sample, "
                   "data/kitti_object_sample/training)")->check(CLI::ExistingDirectory);
   cmd->add_option("--mix-sim", o->mix_sim, "kitti+sim: simulated clusters per class (default: --per-class)");
-  cmd->add_flag("!--z-centred", o->z_from_ground,
-                "Detector input z centred on each cluster's mean (before), not measured from the ground under it");
+  cmd->add_flag("--z-from-ground", o->z_from_ground,
+                "Detector input z measured from the ground under each cluster (train detector's default)");
+  cmd->add_option("--fusion-select", o->fusion_select,
+                  "The validation score that picks the Nap-LSTM's best epoch: mean-accuracy or loss")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"loss", "mean-accuracy"}));
   cmd->add_option("--train-days", o->train_days, "Training days")->capture_default_str();
   cmd->add_option("--test-days", o->test_days, "Test days")->capture_default_str();
   cmd->add_option("--mntd", o->mntd, "Nap-LSTM MNTD at test time")->capture_default_str();

@@ -59,13 +59,14 @@ struct FusionTrainConfig {
   // Early stopping: stop after this many epochs without a better validation
   // score (0: never); fusion.h5 is the best epoch's.
   int patience = 10;
-  // The score: the validation loss (lower is better), or with false the
-  // validation mean accuracy (before). The mean accuracy over classes of a
-  // few hundred cells swings from epoch to epoch: on the small preset it
-  // once peaked at epoch 5 of a run whose loss fell to epoch 16, and that
-  // epoch-5 model lost Table I's overall accuracy to the Bayesian update
-  // (docs/DESIGN.md, "Height above the ground").
-  bool select_by_val_loss = true;
+  // The score: the validation mean accuracy (false, the default), or the
+  // validation loss (lower is better). Neither is safe alone: on the small
+  // preset with the ground-frame detector the mean accuracy once peaked at
+  // epoch 5 of a run whose loss fell to epoch 16, and that model lost Table
+  // I's overall accuracy to the Bayesian update; on the tiny test lot the
+  // lowest loss came with the worst map (docs/DESIGN.md, "Height above the
+  // ground").
+  bool select_by_val_loss = false;
   int val_batch = 256;          // sequences per validation batch
   uint64_t seed = 1;
   // Output: DIR/checkpoint.h5 (every epoch), DIR/fusion.h5 (best epoch),
