@@ -282,8 +282,9 @@ FusionTrainResult train_fusion(nn::FusionLstm& model, const ObservationSet& trai
   nn::ParamStore& store = model.store();
   nn::Adam adam(store, nn::AdamOptions{.lr = cfg.lr});
   FusionTrainResult result;
-  // Higher is better: the negated loss, or the mean accuracy.
-  double best_metric = -std::numeric_limits<double>::infinity();
+  // Higher is better: the negated loss, or the mean accuracy. Finite, so
+  // that the checkpoint's JSON holds a number (it writes infinity as null).
+  double best_metric = std::numeric_limits<double>::lowest();
   int since_best = 0;
   const std::string metric_name = cfg.select_by_val_loss ? "val_loss" : "val_mean_accuracy";
   TrainingLog<FusionEpoch> log(cfg.out_dir, fusion_curves(with_val));

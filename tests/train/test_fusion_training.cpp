@@ -320,6 +320,18 @@ TEST_P(FusionEarlyStopping, KeepsTheBestEpoch) {
     EXPECT_NE(std::string(e.what()).find(by_loss ? "chosen by val_loss" : "chosen by val_mean_accuracy"),
               std::string::npos) << e.what();
   }
+  // A run without validation resumes too (its best score is still the
+  // starting one, which the checkpoint must hold as a number).
+  FusionTrainConfig more = ref;
+  more.resume = true;
+  more.epochs = ref.epochs + 1;
+  ParamStore ms;
+  FusionLstm mm(ms, kSmall);
+  Rng mr(23);
+  mm.init(mr);
+  FusionTrainResult rmore;
+  EXPECT_NO_THROW(rmore = train_fusion(mm, train.set, no_val, more));
+  EXPECT_EQ(static_cast<int>(rmore.history.size()), more.epochs);
 }
 
 INSTANTIATE_TEST_SUITE_P(Score, FusionEarlyStopping, ::testing::Values(true, false),
