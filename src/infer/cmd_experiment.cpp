@@ -14,13 +14,15 @@ namespace {
 
 struct ExperimentOptions {
   std::string preset = "small", out, data, kitti, pretrain = "kitti", train_days = "01-07", test_days = "08-14",
-              mntd = "1d", state_precision, fusion_select = "mean-accuracy";
+              mntd = "1d", state_precision,
+              fusion_select = pipeline::ExperimentConfig{}.fusion.select_by_val_loss ? "loss" : "mean-accuracy";
   int mix_sim = -1;
   uint64_t seed = 1;
   int days = 14, scans_per_day = 0, azimuth_steps = 0, fusion_epochs = -1, detector_epochs = -1,
       finetune_epochs = -1, per_class = -1, bucket_pool = -1;
   size_t test_stride = 1;
-  bool progress = true, estimate_poses = false, mntd_sweep = true, z_from_ground = false;
+  bool progress = true, estimate_poses = false, mntd_sweep = true,
+       z_from_ground = pipeline::ExperimentConfig{}.z_from_ground;
 };
 
 void run(const ExperimentOptions& o) {

@@ -58,8 +58,8 @@ void run_export(const ExportOptions& o) {
   }
   b.config = o.config;
   // The detector's input frame is the one it was trained with.
-  if (const auto it = detector_meta.attributes.find("input_normalisation"); it != detector_meta.attributes.end())
-    b.config.detector.z_from_ground = mapping::detector_input_from_attribute(it->second, o.detector);
+  if (const std::optional<bool> frame = mapping::detector_input_of(detector_meta, o.detector))
+    b.config.detector.z_from_ground = *frame;
   mapping::write_bundle(o.out, b);
   spdlog::info("wrote {}: detector {}{}, fusion '{}', MNTD {}, cells of {} m", o.out, b.detector->architecture(),
                b.fusion ? ", fusion " + b.fusion->architecture() : std::string(" (no fusion network)"), o.config.fusion,

@@ -11,7 +11,7 @@ void add_train_fusion(CLI::App& train) {
   auto mntd = std::make_shared<std::string>("inf");
   // Parsed as a float, as always: the split compares with it (the experiment gives a double).
   auto val_fraction = std::make_shared<float>(0.1f);
-  auto select = std::make_shared<std::string>("mean-accuracy");
+  auto select = std::make_shared<std::string>(FusionTrainConfig{}.select_by_val_loss ? "loss" : "mean-accuracy");
   CLI::App* cmd = train.add_subcommand(
       "fusion",
       "Train the Recurrent-OctoMap's shared Nap-LSTM (Sec. IV-B): map the training days with the\n"

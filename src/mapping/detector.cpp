@@ -62,8 +62,7 @@ Detector::Detector(const std::string& weights_path, const DetectorConfig& config
 
 void Detector::load(const std::string& weights_path) {
   const nn::WeightsMeta meta = nn::load_weights(weights_path, *store_, model_->architecture());
-  const auto it = meta.attributes.find("input_normalisation");
-  if (it != meta.attributes.end()) config_.z_from_ground = detector_input_from_attribute(it->second, weights_path);
+  if (const std::optional<bool> frame = detector_input_of(meta, weights_path)) config_.z_from_ground = *frame;
 }
 
 std::string detector_input_attribute(bool z_from_ground) {
@@ -71,7 +70,10 @@ std::string detector_input_attribute(bool z_from_ground) {
                        : "points centred on the cluster centroid";
 }
 
-bool detector_input_from_attribute(const std::string& value, const std::string& path) {
+std::optional<bool> detector_input_of(const nn::WeightsMeta& meta, const std::string& path) {
+  const auto it = meta.attributes.find("input_normalisation");
+  if (it == meta.attributes.end()) return std::nullopt;
+  const std::string& value = it->second;
   if (value == detector_input_attribute(true)) return true;
   if (value == detector_input_attribute(false)) return false;
   throw nn::WeightsError(path + ": unknown detector input_normalisation '" + value + "' (this build knows '" +

@@ -7,6 +7,7 @@
 // map cell receives an observation (docs/DESIGN.md, "Background observation").
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -15,6 +16,7 @@
 #include "mapping/ground.hpp"
 #include "nn/models/pointnet.hpp"
 #include "nn/params.hpp"
+#include "nn/weights_io.hpp"
 
 namespace roctomap::mapping {
 
@@ -60,10 +62,11 @@ struct ScanDetection {
 };
 
 // The input frame as detector weight files record it (their meta attribute
-// "input_normalisation"), and back: an unknown value is a WeightsError naming
-// `path`. (A file without the attribute runs in the configured frame.)
+// "input_normalisation"), and back from the meta of the file `path`: its
+// z_from_ground, none when the file has no record (it runs in the
+// configured frame); an unknown value is a WeightsError naming `path`.
 std::string detector_input_attribute(bool z_from_ground);
-bool detector_input_from_attribute(const std::string& value, const std::string& path);
+std::optional<bool> detector_input_of(const nn::WeightsMeta& meta, const std::string& path);
 
 class Detector {
  public:

@@ -69,15 +69,18 @@ Plane fit_cell(const data::Scan& scan, std::vector<int32_t> idx, const GroundCon
   return plane;
 }
 
+// The grid cell of coordinate v along one axis; beyond the grid, the border
+// cell (clamped before the cast, so a huge coordinate is no overflow).
+int grid_cell(float v, float grid_radius, float cell_size, int side) {
+  return static_cast<int>(std::clamp(std::floor((v + grid_radius) / cell_size), 0.0f, static_cast<float>(side - 1)));
+}
+
 }  // namespace
 
 std::vector<uint8_t> ground_mask(const data::Scan& scan, const GroundConfig& config, GroundPlanes* out_planes) {
   const size_t n = scan.size();
   const int side = std::max(1, static_cast<int>(std::ceil(2.0f * config.grid_radius / config.cell_size)));
-  auto cell_coord = [&](float v) {
-    const int c = static_cast<int>(std::floor((v + config.grid_radius) / config.cell_size));
-    return std::clamp(c, 0, side - 1);
-  };
+  auto cell_coord = [&](float v) { return grid_cell(v, config.grid_radius, config.cell_size, side); };
   auto centre = [&](int c) { return -config.grid_radius + (static_cast<float>(c) + 0.5f) * config.cell_size; };
 
   // Bin the points
@@ -164,10 +167,8 @@ std::vector<uint8_t> ground_mask(const data::Scan& scan, const GroundConfig& con
 float GroundPlanes::z_at(float x, float y) const {
   if (side <= 0 || planes.empty() || !std::isfinite(x) || !std::isfinite(y))
     return std::numeric_limits<float>::quiet_NaN();
-  auto coord = [&](float v) {
-    return static_cast<int>(std::clamp(std::floor((v + grid_radius) / cell_size), 0.0f, static_cast<float>(side - 1)));
-  };
-  const Eigen::Vector4f& p = planes[static_cast<size_t>(coord(y)) * side + coord(x)];
+  const Eigen::Vector4f& p = planes[static_cast<size_t>(grid_cell(y, grid_radius, cell_size, side)) * side +
+                                    grid_cell(x, grid_radius, cell_size, side)];
   if (p.z() <= 0) return std::numeric_limits<float>::quiet_NaN();
   return -(p.x() * x + p.y() * y + p.w()) / p.z();
 }

@@ -114,10 +114,10 @@ DetectorTrainConfig train_config(const TrainDetectorJob& job) {
 // records one, must be the job's.
 void load_init(const TrainDetectorJob& job, nn::ParamStore& store, const nn::PointNet& model) {
   const nn::WeightsMeta meta = nn::load_weights(job.init, store, model.architecture());
-  const auto it = meta.attributes.find("input_normalisation");
-  if (it != meta.attributes.end() &&
-      mapping::detector_input_from_attribute(it->second, job.init) != job.mapping.detector.z_from_ground)
-    throw nn::WeightsError(job.init + ": the initial weights were trained on '" + it->second + "', this training uses '" +
+  const std::optional<bool> frame = mapping::detector_input_of(meta, job.init);
+  if (frame && *frame != job.mapping.detector.z_from_ground)
+    throw nn::WeightsError(job.init + ": the initial weights were trained on '" + mapping::detector_input_attribute(*frame) +
+                           "', this training uses '" +
                            mapping::detector_input_attribute(job.mapping.detector.z_from_ground) +
                            "' (--z-centred chooses the centred frame)");
 }
