@@ -1,5 +1,6 @@
 #include "mapping/ground.hpp"
 
+#include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
@@ -160,6 +161,17 @@ std::vector<uint8_t> ground_mask(const data::Scan& scan, const GroundConfig& con
     for (size_t c = 0; c < planes.size(); ++c)
       out_planes->planes[c] = planes[c].valid ? Eigen::Vector4f(planes[c].n.x(), planes[c].n.y(), planes[c].n.z(), planes[c].d)
                                               : Eigen::Vector4f::Zero();
+    // The ground points by cell (counting sort on the cell index).
+    std::vector<int32_t>& begin = out_planes->ground_begin;
+    begin.assign(cells.size() + 1, 0);
+    for (size_t i = 0; i < n; ++i) begin[cell_of[i] + 1] += mask[i];
+    for (size_t c = 0; c < cells.size(); ++c) begin[c + 1] += begin[c];
+    out_planes->ground_points.resize(static_cast<size_t>(begin.back()));
+    std::vector<int32_t> fill(begin.begin(), begin.end() - 1);
+    for (size_t i = 0; i < n; ++i)
+      if (mask[i]) out_planes->ground_points[fill[cell_of[i]]++] = static_cast<int32_t>(i);
+    out_planes->level_radius = config.level_radius;
+    out_planes->level_min_points = std::max(1, config.level_min_points);
   }
   return mask;
 }
@@ -173,7 +185,96 @@ float GroundPlanes::z_at(float x, float y) const {
   return -(p.x() * x + p.y() * y + p.w()) / p.z();
 }
 
+namespace {
+
+constexpr int64_t kLevelSamples = 1024;  // ground points a level looks at, about
+constexpr double kMaxLevelSlope = 0.27;   // tan(15 degrees): GroundConfig::max_slope_deg's default
+constexpr double kLevelMinSpread = 0.5;   // metres: the points' spread (standard deviation) a slope needs each way
+constexpr float kFootprintMargin = 0.15f; // metres around the object's points: its own lowest points, not the road
+
+// The median z of the ground points within the planes' level_radius of
+// (x, y); NaN with fewer than level_min_points of them.
+float ground_around(const data::Scan& scan, const GroundPlanes& planes, float x, float y,
+                    const Eigen::Vector4f& footprint) {
+  const float r = planes.level_radius;
+  if (planes.side <= 0 || planes.ground_begin.size() != planes.planes.size() + 1 || !(r > 0))
+    return std::numeric_limits<float>::quiet_NaN();
+  const int x0 = grid_cell(x - r, planes.grid_radius, planes.cell_size, planes.side);
+  const int x1 = grid_cell(x + r, planes.grid_radius, planes.cell_size, planes.side);
+  const int y0 = grid_cell(y - r, planes.grid_radius, planes.cell_size, planes.side);
+  const int y1 = grid_cell(y + r, planes.grid_radius, planes.cell_size, planes.side);
+  // Near the sensor the cells hold thousands of ground points: every
+  // stride-th of them is plenty for a median.
+  int64_t candidates = 0;
+  for (int cy = y0; cy <= y1; ++cy)
+    candidates += planes.ground_begin[static_cast<size_t>(cy) * planes.side + x1 + 1] -
+                  planes.ground_begin[static_cast<size_t>(cy) * planes.side + x0];
+  const int32_t stride = static_cast<int32_t>(std::max<int64_t>(1, candidates / kLevelSamples));
+  thread_local std::vector<Eigen::Vector3f> g;  // reused: one call a cluster; x, y relative to (x, y)
+  thread_local std::vector<float> z;
+  g.clear();
+  for (int cy = y0; cy <= y1; ++cy)
+    for (int cx = x0; cx <= x1; ++cx) {
+      const size_t c = static_cast<size_t>(cy) * planes.side + cx;
+      for (int32_t k = planes.ground_begin[c]; k < planes.ground_begin[c + 1]; k += stride) {
+        const float* p = &scan.xyz[3 * static_cast<size_t>(planes.ground_points[k])];
+        const bool under = p[0] >= footprint[0] && p[0] <= footprint[2] && p[1] >= footprint[1] && p[1] <= footprint[3];
+        const float dx = p[0] - x, dy = p[1] - y;
+        if (!under && dx * dx + dy * dy <= r * r) g.emplace_back(dx, dy, p[2]);
+      }
+    }
+  if (static_cast<int>(g.size()) < planes.level_min_points) return std::numeric_limits<float>::quiet_NaN();
+  z.resize(g.size());
+  for (size_t k = 0; k < g.size(); ++k) z[k] = g[k].z();
+  std::nth_element(z.begin(), z.begin() + static_cast<long>(z.size() / 2), z.end());
+  const float median = z[z.size() / 2];
+  // A plane z = a + b dx + c dy through the points near the median, then
+  // through those near the plane: the road's slope, evaluated under the object.
+  Eigen::Vector3d abc(median, 0, 0);
+  for (float tol : {0.25f, 0.1f}) {
+    Eigen::Matrix3d A = Eigen::Matrix3d::Zero();
+    Eigen::Vector3d rhs = Eigen::Vector3d::Zero();
+    int used = 0;
+    for (const Eigen::Vector3f& q : g) {
+      const double pred = abc[0] + abc[1] * q.x() + abc[2] * q.y();
+      if (std::abs(q.z() - pred) > tol) continue;
+      const Eigen::Vector3d u(1.0, q.x(), q.y());
+      A += u * u.transpose(), rhs += u * static_cast<double>(q.z()), ++used;
+    }
+    if (used < planes.level_min_points) break;
+    // The slope needs points spread both ways: far away the ground around an
+    // object is an arc of one or two rings, and the plane would tilt about it.
+    const Eigen::Vector2d mean = A.block<2, 1>(1, 0) / A(0, 0);
+    const Eigen::Matrix2d cov = A.block<2, 2>(1, 1) / A(0, 0) - mean * mean.transpose();
+    if (Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d>(cov).eigenvalues()[0] < kLevelMinSpread * kLevelMinSpread) break;
+    Eigen::LDLT<Eigen::Matrix3d> ldlt(A);
+    if (ldlt.info() != Eigen::Success) break;
+    const Eigen::Vector3d next = ldlt.solve(rhs);
+    if (!next.allFinite() || std::hypot(next[1], next[2]) > kMaxLevelSlope) break;
+    abc = next;
+  }
+  return static_cast<float>(abc[0]);
+}
+
+}  // namespace
+
 float ground_level(const data::Scan& scan, const GroundPlanes& planes, const std::vector<int32_t>& indices) {
+  if (indices.empty()) return std::numeric_limits<float>::quiet_NaN();
+  double cx = 0, cy = 0;
+  Eigen::Vector4f footprint(std::numeric_limits<float>::infinity(), std::numeric_limits<float>::infinity(),
+                            -std::numeric_limits<float>::infinity(), -std::numeric_limits<float>::infinity());
+  for (int32_t i : indices) {
+    const float x = scan.xyz[3 * i], y = scan.xyz[3 * i + 1];
+    cx += x, cy += y;
+    footprint = Eigen::Vector4f(std::min(footprint[0], x), std::min(footprint[1], y), std::max(footprint[2], x),
+                                std::max(footprint[3], y));
+  }
+  footprint += Eigen::Vector4f(-kFootprintMargin, -kFootprintMargin, kFootprintMargin, kFootprintMargin);
+  const double inv = 1.0 / static_cast<double>(indices.size());
+  const float around =
+      ground_around(scan, planes, static_cast<float>(cx * inv), static_cast<float>(cy * inv), footprint);
+  if (std::isfinite(around)) return around;
+
   double sum = 0;
   size_t found = 0;
   float lowest = std::numeric_limits<float>::infinity(), below = 0;

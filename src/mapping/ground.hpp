@@ -36,6 +36,10 @@ struct GroundConfig {
   // Plausibility
   float max_slope_deg = 15.0f;  // steeper planes are not ground
   float max_step = 0.4f;        // metres above the neighbours' prediction (median) rejects the plane
+  // The ground level under an object (ground_level): the ground points
+  // within `level_radius` of its centroid, when there are `level_min_points`.
+  float level_radius = 5.0f;
+  int level_min_points = 10;
 };
 
 // The planes ground_mask fitted, one per grid cell (a cell without a plane
@@ -45,6 +49,11 @@ struct GroundPlanes {
   float grid_radius = 0, cell_size = 1;
   int side = 0;
   std::vector<Eigen::Vector4f> planes;  // [side * side] n.x, n.y, n.z, d (n . p + d = 0); n.z = 0: none
+  // The scan's ground points by cell: those of cell c are
+  // ground_points[ground_begin[c] .. ground_begin[c + 1]) (scan indices).
+  std::vector<int32_t> ground_begin, ground_points;
+  float level_radius = 0;  // GroundConfig's, for ground_level
+  int level_min_points = 1;
   // z of the plane under (x, y) (the border cell's beyond the grid); NaN
   // where there is none (no cell of the scan has a plane).
   float z_at(float x, float y) const;
@@ -55,11 +64,16 @@ struct GroundPlanes {
 std::vector<uint8_t> ground_mask(const data::Scan& scan, const GroundConfig& config = {},
                                  GroundPlanes* planes = nullptr);
 
-// The ground level under the points `indices` of `scan`: the mean of the
-// planes' z under them, lowered by the depth of the deepest point below its
-// plane (an object never stands in the ground: such a plane was fitted on
-// the object's own lowest points); where there is no plane (a scan without
-// ground), their lowest z, as if the object stood on its lowest point.
+// The ground level under the points `indices` of `scan` (an object's): the
+// median z of the ground points within `level_radius` of their centroid (in
+// x, y). The ground around an object is mostly the road, even where a cell's
+// plane was fitted partly on the object's own lowest points (those then
+// count as ground too, but they are few beside the road around it). With
+// fewer than `level_min_points` such points (a far object, its surroundings
+// occluded), the planes: the mean of their z under the points, lowered by
+// the depth of the deepest point below its plane; where there is no plane
+// (a scan without ground), their lowest z, as if the object stood on its
+// lowest point.
 float ground_level(const data::Scan& scan, const GroundPlanes& planes, const std::vector<int32_t>& indices);
 
 }  // namespace roctomap::mapping

@@ -43,12 +43,10 @@ struct ExperimentConfig {
   std::string kitti_dir;
   int pretrain_mix_sim = 0;
   // The detector's input frame (mapping::DetectorConfig::z_from_ground) in
-  // pretraining and fine-tuning. Off here: with it on, Table I's Nap-LSTM
-  // needs the fusion epoch chosen by validation loss to stay ahead on seed 1,
-  // and that choice fails the tiny lot (docs/DESIGN.md, "Height above the
-  // ground"); `train detector` and the runtime default to it, and every
-  // weight file records its frame.
-  bool z_from_ground = false;
+  // pretraining and fine-tuning: z above the ground under each cluster, as
+  // `train detector` and the runtime default to (docs/DESIGN.md, "The ground
+  // around the object"); off: centred, the frame of the detectors before it.
+  bool z_from_ground = true;
   std::string train_days = "01-07", test_days = "08-14";
   uint64_t seed = 1;
   // Simulation (when data_root is empty): 0 keeps the preset's value.

@@ -10,6 +10,7 @@
 #include <numbers>
 #include <random>
 
+#include "data/hdl32.hpp"
 #include "data/kitti_object.hpp"
 #include "mapping/ground.hpp"
 #include "core/classes.hpp"
@@ -156,6 +157,33 @@ TEST(Ground, GroundLevelIsTheRoadUnderEachObject) {
     EXPECT_NEAR(planes.z_at(x, y), street_z(x, y), 0.05f) << x << ", " << y;
 }
 
+// Far from the sensor the ground around an object is one ring's arc: a
+// plane through it is free to tilt about the arc, so the level must not
+// extrapolate one (it takes the median of the arc's heights instead).
+TEST(Ground, GroundLevelFromOneRingDoesNotTilt) {
+  std::mt19937 rng(3);
+  std::normal_distribution<float> noise(0.0f, 0.03f);
+  data::Scan scan;
+  // Dense road near the sensor, so that the planes exist; one ring at 40 m.
+  for (int k = 0; k < 4000; ++k) {
+    const float r = 3.0f + 12.0f * (k % 97) / 97.0f, a = 2.0f * std::numbers::pi_v<float> * k / 4000.0f;
+    scan.xyz.insert(scan.xyz.end(), {r * std::cos(a), r * std::sin(a), -1.73f + noise(rng)});
+  }
+  for (int k = 0; k < 2000; ++k) {
+    const float a = 2.0f * std::numbers::pi_v<float> * k / 2000.0f;
+    scan.xyz.insert(scan.xyz.end(), {40.0f * std::cos(a), 40.0f * std::sin(a), -1.73f + noise(rng)});
+  }
+  // A car's visible side 1.5 m beyond the ring, 0.3-1.5 m above the road.
+  std::vector<int32_t> car;
+  for (int k = 0; k < 60; ++k) {
+    car.push_back(static_cast<int32_t>(scan.size()));
+    scan.xyz.insert(scan.xyz.end(), {41.5f, -2.0f + 4.0f * (k % 20) / 20.0f, -1.73f + 0.3f + 0.4f * (k / 20)});
+  }
+  GroundPlanes planes;
+  ground_mask(scan, {}, &planes);
+  EXPECT_NEAR(ground_level(scan, planes, car), -1.73f, 0.03f);
+}
+
 // Without any ground plane (too few points for one), an object stands on its
 // lowest point, and the planes answer NaN.
 TEST(Ground, GroundLevelWithoutPlanesIsTheLowestPoint) {
@@ -209,4 +237,57 @@ TEST(Ground, KittiCarsAreNotGround) {
   std::printf("KITTI: car points non-ground %.4f of %zu; ground %.3f of all points; %.1f ms per frame\n", rate,
               car_points, double(ground) / points, ms / frames);
   EXPECT_GT(rate, 0.95);
+}
+
+// The ground level under each labelled object of the real KITTI frames (as
+// the detector sees them: HDL-32E rings, the object's non-ground points)
+// against the bottom of its box, which the annotators put on the road.
+TEST(Ground, KittiLevelsAreTheBoxBottoms) {
+  if (!fs::is_directory(kTraining)) GTEST_SKIP() << "shared KITTI samples not found at " << kTraining;
+  std::vector<std::vector<float>> error(kNumClasses);  // level - box bottom
+  std::vector<float> near_err, far_err;
+  for (int index : data::list_kitti_object_frames(kTraining)) {
+    const data::KittiObjectFrame frame = data::read_kitti_object_frame(kTraining, index);
+    std::vector<int32_t> kept;
+    const data::Scan scan = data::convert_to_hdl32(frame.scan, {}, &kept);
+    std::vector<int32_t> box_of(frame.scan.size(), -1);
+    for (size_t b = 0; b < frame.boxes.size(); ++b)
+      if (frame.box_class[b] >= kCar)
+        for (int32_t k : data::points_in_box(frame.scan, frame.boxes[b])) box_of[k] = static_cast<int32_t>(b);
+    GroundPlanes planes;
+    const std::vector<uint8_t> ground = ground_mask(scan, {}, &planes);
+    std::vector<std::vector<int32_t>> per_box(frame.boxes.size());
+    for (size_t k = 0; k < kept.size(); ++k)
+      if (box_of[kept[k]] >= 0 && !ground[k]) per_box[box_of[kept[k]]].push_back(static_cast<int32_t>(k));
+    for (size_t b = 0; b < per_box.size(); ++b) {
+      if (per_box[b].size() < 10) continue;
+      const data::Box3& box = frame.boxes[b];
+      const float e = ground_level(scan, planes, per_box[b]) - static_cast<float>(box.center.z() - 0.5 * box.size.z());
+      error[frame.box_class[b]].push_back(e);
+      (std::hypot(box.center.x(), box.center.y()) < 30.0 ? near_err : far_err).push_back(e);
+      std::printf("frame %06d %-10s range %5.1f m: level - box bottom %+.2f m\n", index,
+                  class_names()[frame.box_class[b]].c_str(), std::hypot(box.center.x(), box.center.y()), e);
+    }
+  }
+  struct Summary {
+    double median = 0, within = 0;  // |error|; the share within 0.15 m
+  };
+  auto summary = [](const char* what, std::vector<float> v) {
+    size_t within = 0;
+    for (float& e : v) within += std::abs(e) <= 0.15f, e = std::abs(e);
+    std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
+    const Summary s{v[v.size() / 2], double(within) / v.size()};
+    std::printf("%-10s %3zu objects: median |error| %.3f m, within 0.15 m %.2f\n", what, v.size(), s.median, s.within);
+    return s;
+  };
+  std::vector<float> all;
+  for (int c = kCar; c <= kCyclist; ++c) {
+    ASSERT_FALSE(error[c].empty()) << class_names()[c];
+    all.insert(all.end(), error[c].begin(), error[c].end());
+    EXPECT_LT(summary(class_names()[c].c_str(), error[c]).median, 0.065) << class_names()[c];
+  }
+  const Summary overall = summary("all", all);
+  EXPECT_GT(overall.within, 0.85);
+  EXPECT_GT(summary("< 30 m", near_err).within, 0.88);
+  EXPECT_GT(summary(">= 30 m", far_err).within, 0.75);
 }
