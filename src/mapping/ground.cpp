@@ -172,6 +172,7 @@ std::vector<uint8_t> ground_mask(const data::Scan& scan, const GroundConfig& con
       if (mask[i]) out_planes->ground_points[fill[cell_of[i]]++] = static_cast<int32_t>(i);
     out_planes->level_radius = config.level_radius;
     out_planes->level_min_points = std::max(1, config.level_min_points);
+    out_planes->level_max_slope = std::tan(config.max_slope_deg * std::numbers::pi_v<float> / 180.0f);
   }
   return mask;
 }
@@ -188,12 +189,12 @@ float GroundPlanes::z_at(float x, float y) const {
 namespace {
 
 constexpr int64_t kLevelSamples = 1024;  // ground points a level looks at, about
-constexpr double kMaxLevelSlope = 0.27;   // tan(15 degrees): GroundConfig::max_slope_deg's default
 constexpr double kLevelMinSpread = 0.5;   // metres: the points' spread (standard deviation) a slope needs each way
 constexpr float kFootprintMargin = 0.15f; // metres around the object's points: its own lowest points, not the road
 
-// The median z of the ground points within the planes' level_radius of
-// (x, y); NaN with fewer than level_min_points of them.
+// The level at (x, y) from the ground points around it outside `footprint`
+// (min x, min y, max x, max y), as the header says; NaN with fewer than
+// level_min_points of them.
 float ground_around(const data::Scan& scan, const GroundPlanes& planes, float x, float y,
                     const Eigen::Vector4f& footprint) {
   const float r = planes.level_radius;
@@ -250,7 +251,7 @@ float ground_around(const data::Scan& scan, const GroundPlanes& planes, float x,
     Eigen::LDLT<Eigen::Matrix3d> ldlt(A);
     if (ldlt.info() != Eigen::Success) break;
     const Eigen::Vector3d next = ldlt.solve(rhs);
-    if (!next.allFinite() || std::hypot(next[1], next[2]) > kMaxLevelSlope) break;
+    if (!next.allFinite() || std::hypot(next[1], next[2]) > planes.level_max_slope) break;
     abc = next;
   }
   return static_cast<float>(abc[0]);

@@ -36,9 +36,9 @@ struct GroundConfig {
   // Plausibility
   float max_slope_deg = 15.0f;  // steeper planes are not ground
   float max_step = 0.4f;        // metres above the neighbours' prediction (median) rejects the plane
-  // The ground level under an object (ground_level): the ground points
+  // The ground level under an object (ground_level): from the ground points
   // within `level_radius` of its centroid, when there are `level_min_points`.
-  float level_radius = 5.0f;
+  float level_radius = 5.0f;  // metres
   int level_min_points = 10;
 };
 
@@ -52,8 +52,10 @@ struct GroundPlanes {
   // The scan's ground points by cell: those of cell c are
   // ground_points[ground_begin[c] .. ground_begin[c + 1]) (scan indices).
   std::vector<int32_t> ground_begin, ground_points;
-  float level_radius = 0;  // GroundConfig's, for ground_level
+  // GroundConfig's, for ground_level (max_slope_deg as its tangent).
+  float level_radius = 0;
   int level_min_points = 1;
+  float level_max_slope = 0;
   // z of the plane under (x, y) (the border cell's beyond the grid); NaN
   // where there is none (no cell of the scan has a plane).
   float z_at(float x, float y) const;
@@ -64,16 +66,22 @@ struct GroundPlanes {
 std::vector<uint8_t> ground_mask(const data::Scan& scan, const GroundConfig& config = {},
                                  GroundPlanes* planes = nullptr);
 
-// The ground level under the points `indices` of `scan` (an object's): the
-// median z of the ground points within `level_radius` of their centroid (in
-// x, y). The ground around an object is mostly the road, even where a cell's
-// plane was fitted partly on the object's own lowest points (those then
-// count as ground too, but they are few beside the road around it). With
-// fewer than `level_min_points` such points (a far object, its surroundings
-// occluded), the planes: the mean of their z under the points, lowered by
-// the depth of the deepest point below its plane; where there is no plane
-// (a scan without ground), their lowest z, as if the object stood on its
-// lowest point.
+// The ground level under the points `indices` of `scan` (an object's),
+// from the ground points around it: those within `level_radius` of the
+// points' centroid (in x, y) and outside their footprint (their x-y bounding
+// box and 0.15 m: the object's own lowest points, which the mask calls
+// ground). A plane z = a + b x + c y through those near their median, then
+// through those near that plane, gives the level at the centroid, so a slope
+// is followed; where the points do not spread 0.5 m (standard deviation)
+// every way (far away, one ring's arc, about which a plane tilts freely) or
+// the plane is steeper than max_slope_deg, their median. The ground around
+// an object is mostly the road even where a cell's plane was fitted through
+// the object's underside. With fewer than `level_min_points` such points
+// (an object whose surroundings are occluded), the cells' planes: the mean
+// of their z under the points, lowered by the depth of the deepest point
+// below its plane; where there is no plane (a scan without ground), the
+// points' lowest z, as if the object stood on its lowest point. NaN for no
+// points.
 float ground_level(const data::Scan& scan, const GroundPlanes& planes, const std::vector<int32_t>& indices);
 
 }  // namespace roctomap::mapping
