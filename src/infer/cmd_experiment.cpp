@@ -92,9 +92,9 @@ void add_experiment(CLI::App& app) {
   cmd->add_option("--kitti", o->kitti, "KITTI object training folder for pretraining (default: the shipped sample, "
                   "data/kitti_object_sample/training)")->check(CLI::ExistingDirectory);
   cmd->add_option("--mix-sim", o->mix_sim, "kitti+sim: simulated clusters per class (default: --per-class)");
-  cmd->add_flag("!--z-centred", o->z_from_ground,
-                "Detector input z centred on the cluster's mean like x and y (the frame before the height above the "
-                "ground; default: z measured from the ground under each cluster)");
+  cmd->add_flag("--z-from-ground,!--z-centred", o->z_from_ground,
+                "Detector input z measured from the ground under each cluster (the default), or centred on the "
+                "cluster's mean like x and y (--z-centred: the frame before the height above the ground)");
   cmd->add_option("--fusion-select", o->fusion_select,
                   "The validation score that picks the Nap-LSTM's best epoch: mean-accuracy or loss")
       ->capture_default_str()

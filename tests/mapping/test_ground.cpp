@@ -1,6 +1,7 @@
-// Ground removal: a simulated sloped street with a curb and objects standing
-// on it (ground and object points known by construction), and the labelled
-// cars of the real KITTI frames (their upper parts must not be ground).
+// Ground removal and the ground level under objects: a simulated sloped
+// street with a curb and objects standing on it (ground and object points
+// known by construction), and the labelled objects of the real KITTI frames
+// (cars' upper parts must not be ground; levels at the boxes' bottoms).
 #include <gtest/gtest.h>
 
 #include <chrono>
@@ -129,11 +130,11 @@ TEST(Ground, SlopedStreetWithCurbAndObjects) {
 // The detector measures a cluster's height from ground_level: on the sloped
 // street it must find the road under every object, wherever it stands on
 // the slope or the curb: within 8 cm of the street's height at the object's
-// centroid (6 cm measured; the planes of cells holding objects sit up to
-// 11 cm high, their seeds include the objects' lowest points, and the level
-// is lowered to the deepest point below them), and not the object's lowest
-// point (on a 5-degree slope a 4 m car's downhill end is 17 cm below its
-// centre). On the open road the planes are the road within the noise.
+// centroid (5 cm measured with the local plane through the ground around
+// the object; its median alone is up to 9 cm off, the downhill side seen
+// denser than the uphill one), and not the object's lowest point (on a
+// 5-degree slope a 4 m car's downhill end is 17 cm below its centre). On
+// the open road the planes are the road within the noise.
 TEST(Ground, GroundLevelIsTheRoadUnderEachObject) {
   const Street s = make_street(7);
   GroundPlanes planes;
@@ -205,7 +206,7 @@ TEST(Ground, EmptyAndTinyScans) {
 }
 
 // The upper parts of labelled cars (more than 0.3 m above the box bottom)
-// in the 16 real KITTI frames.
+// in the real KITTI frames.
 TEST(Ground, KittiCarsAreNotGround) {
   if (!fs::is_directory(kTraining)) GTEST_SKIP() << "shared KITTI samples not found at " << kTraining;
   size_t car_points = 0, car_ok = 0, points = 0, ground = 0;
@@ -241,7 +242,9 @@ TEST(Ground, KittiCarsAreNotGround) {
 
 // The ground level under each labelled object of the real KITTI frames (as
 // the detector sees them: HDL-32E rings, the object's non-ground points)
-// against the bottom of its box, which the annotators put on the road.
+// against the bottom of its box, which the annotators put on the road. On
+// the 30 frames: 95 % of the 73 objects within 0.15 m, median 0.039 m (the
+// cells' planes, the former level: 75 %, 0.070 m).
 TEST(Ground, KittiLevelsAreTheBoxBottoms) {
   if (!fs::is_directory(kTraining)) GTEST_SKIP() << "shared KITTI samples not found at " << kTraining;
   std::vector<std::vector<float>> error(kNumClasses);  // level - box bottom
