@@ -31,9 +31,9 @@ struct DetectorConfig {
   // The network's input frame: x, y centred on the cluster's mean and z
   // measured from the ground under the cluster (Cluster::ground_z), so the
   // network sees whether an object stands on the road or floats above it
-  // (frame-level CV on the KITTI sample, seeds 1-3: background recall 0.83 ->
-  // 0.853, car 0.63 -> 0.67, pedestrian 0.58 -> 0.78; docs/DESIGN.md, "Height
-  // above the ground"). Off: every
+  // (frame-level CV on the KITTI sample, seeds 1-3, against centred: mean
+  // accuracy 0.594 -> 0.664, car recall 0.63 -> 0.72; docs/DESIGN.md, "Height
+  // above the ground", "The ground around the object"). Off: every
   // coordinate centred on the mean (detectors trained before; their weight
   // files and bundles say so, and load with it off).
   bool z_from_ground = true;

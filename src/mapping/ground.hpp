@@ -42,9 +42,11 @@ struct GroundConfig {
   int level_min_points = 10;
 };
 
-// The planes ground_mask fitted, one per grid cell (a cell without a plane
-// of its own has its nearest neighbour's): what the detector measures a
-// cluster's height from (detector.hpp, `z_from_ground`).
+// What ground_mask found: the planes it fitted, one per grid cell (a cell
+// without a plane of its own has its nearest neighbour's), and the ground
+// points by cell, from which ground_level finds the ground under an object
+// (what the detector measures a cluster's height from: detector.hpp,
+// `z_from_ground`).
 struct GroundPlanes {
   float grid_radius = 0, cell_size = 1;
   int side = 0;
