@@ -35,6 +35,13 @@ int32_t class_of_tracklet_type(const std::string& type) {
 
 }  // namespace
 
+RawDrivePath split_raw_drive_path(const std::string& drive_dir) {
+  fs::path drive = fs::path(drive_dir).lexically_normal();
+  if (drive.filename().empty()) drive = drive.parent_path();
+  const fs::path date = drive.has_parent_path() ? drive.parent_path() : fs::path(".");
+  return {date.string(), drive.filename().string()};
+}
+
 Pose read_raw_rigid_calib(const std::string& path) {
   const auto calib = read_kitti_calib(path);
   const std::vector<double>& R = calib_entry(calib, "R", 9, path);

@@ -59,6 +59,13 @@ class KittiRawDrive {
   Pose T_velo_imu_ = Pose::Identity();
 };
 
+// A drive's folder DATE/DATE_drive_NNNN_sync as its day folder (DATE, where
+// the calibration files are) and its name; a trailing '/' is allowed.
+struct RawDrivePath {
+  std::string day_dir, drive_name;
+};
+RawDrivePath split_raw_drive_path(const std::string& drive_dir);
+
 // "R: 9 numbers" and "T: 3 numbers" of a raw calib file as a transform, R
 // replaced by the nearest rotation (SVD; the files' 7 digits leave R^T R - I
 // at about 1e-7, which inverses by transposition would carry into poses).

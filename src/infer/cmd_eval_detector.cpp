@@ -12,6 +12,7 @@
 #include "infer/commands.hpp"
 #include "mapping/detector.hpp"
 #include "train/detector_eval.hpp"
+#include "train/kitti_cluster_images.hpp"
 
 namespace roctomap::cli {
 namespace {
@@ -28,6 +29,7 @@ struct EvalDetectorOptions {
     return c;
   }();
   std::string json;
+  std::string images;
 };
 
 void run_eval_detector(const EvalDetectorOptions& o) {
@@ -39,6 +41,13 @@ void run_eval_detector(const EvalDetectorOptions& o) {
     KittiSampleStats st;
     ev = evaluate_detector_on_kitti(detector, o.kitti, o.kitti_frames, &st);
     source = "KITTI " + o.kitti + " (" + std::to_string(st.frames) + " frames, HDL-32E rings)";
+    if (!o.images.empty()) {
+      const std::vector<KittiClusterRecord> records =
+          write_kitti_cluster_images(detector.model(), o.kitti, kitti_eval_config(detector),
+                                     detector.config().z_from_ground, o.images, o.kitti_frames);
+      write_cluster_csv((std::filesystem::path(o.images) / "clusters.csv").string(), records);
+      spdlog::info("wrote {} frame images and clusters.csv to {}", st.frames, o.images);
+    }
   } else {
     const std::vector<std::string> days = data::parse_day_list(o.days, data::list_sequences(o.data));
     MappingSampleStats st;
@@ -101,6 +110,10 @@ void add_eval_detector(CLI::App& eval) {
   det->add_flag("!--no-band-merge", opts->mapping.detector.cluster.merge_across_bands,
                 "Cluster each range band alone (the published scheme), as a detector trained with it");
   det->add_option("--json", opts->json, "Also write the scores as JSON to this file");
+  det->add_option("--images", opts->images,
+                  "With --kitti: write each frame seen from above (OUT/NNNNNN.png: clusters in the predicted "
+                  "class's colour, mistakes circled) and every scored cluster (OUT/clusters.csv) to this folder")
+      ->needs(kitti);
   det->callback([opts, kitti, data] {
     if (kitti->count() == 0 && data->count() == 0) throw CLI::RequiredError("--kitti or --data");
     run_eval_detector(*opts);

@@ -55,6 +55,12 @@ void add_train(CLI::App& app) {
   det->add_option("--mix-sim-background", opts->mix_sim_background,
                   "With --kitti: add this many simulated background clusters (no simulated objects)")
       ->capture_default_str()->check(CLI::NonNegativeNumber)->needs("--kitti");
+  det->add_option("--kitti-raw", opts->kitti_raw,
+                  "With --kitti: KITTI raw drives with tracklet_labels.xml (DATE/DATE_drive_NNNN_sync, repeatable) "
+                  "whose scans add training samples, never validation ones")
+      ->check(CLI::ExistingDirectory)->needs("--kitti");
+  det->add_option("--kitti-raw-stride", opts->kitti_raw_stride, "Use every K-th scan of a --kitti-raw drive")
+      ->capture_default_str()->check(CLI::PositiveNumber)->needs("--kitti-raw");
   auto cv_folds = std::make_shared<int>(0);
   det->add_option("--cv", *cv_folds,
                   "With --kitti: K-fold cross-validation by frame (OUT/fold-K/, OUT/cv.json) instead of one training")

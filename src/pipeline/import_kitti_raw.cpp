@@ -14,10 +14,9 @@ namespace fs = std::filesystem;
 
 ImportReport import_kitti_raw(const ImportKittiRawConfig& c) {
   // DATE/DATE_drive_NNNN_sync: the calibration files are in DATE/.
-  fs::path drive = fs::path(c.drive_dir).lexically_normal();
-  if (drive.filename().empty()) drive = drive.parent_path();
-  const fs::path date = drive.has_parent_path() ? drive.parent_path() : fs::path(".");
-  const data::KittiRawDrive d = data::KittiRawDrive::open(date.string(), drive.filename().string());
+  const data::RawDrivePath where = data::split_raw_drive_path(c.drive_dir);
+  const fs::path date = where.day_dir, drive = date / where.drive_name;
+  const data::KittiRawDrive d = data::KittiRawDrive::open(where.day_dir, where.drive_name);
   if (d.size() == 0) throw data::DataError((drive / "velodyne_points" / "data").string(), "no scans (NNNNNNNNNN.bin)");
 
   // The dataset's world frame: fixed by the first imported drive.

@@ -14,8 +14,10 @@
 #include "nn/models/pointnet.hpp"
 #include "nn/weights_io.hpp"
 #include "pipeline/stage.hpp"
-#include "train/kitti_samples.hpp"
 #include "train/detector_eval.hpp"
+#include "train/kitti_cluster_images.hpp"
+#include "train/kitti_raw_samples.hpp"
+#include "train/kitti_samples.hpp"
 #include "train/sample_split.hpp"
 #include "core/atomic_file.hpp"
 
@@ -35,12 +37,17 @@ void shuffle_samples(std::vector<ObjectSample>& all, uint64_t seed) {
   for (size_t i = all.size(); i > 1; --i) std::swap(all[i - 1], all[shuffle.below(i)]);
 }
 
-std::vector<ObjectSample> kitti_samples(const TrainDetectorJob& job, KittiSamples which) {
+KittiSampleConfig kitti_sample_config(const TrainDetectorJob& job, KittiSamples which) {
   KittiSampleConfig kc;
   kc.samples = which;
   kc.max_points = job.sim.max_points;
   kc.ground = job.mapping.detector.ground;
   kc.clusters = job.mapping.detector.cluster;
+  return kc;
+}
+
+std::vector<ObjectSample> kitti_samples(const TrainDetectorJob& job, KittiSamples which) {
+  const KittiSampleConfig kc = kitti_sample_config(job, which);
   KittiSampleStats st;
   std::vector<ObjectSample> all = kitti_object_samples(job.kitti_dir, kc, job.train.seed, job.kitti_frames, &st);
   spdlog::info("KITTI {}: {} frames (HDL-32E rings) -> {} background, {} car, {} pedestrian, {} cyclist samples ({})",
@@ -50,21 +57,37 @@ std::vector<ObjectSample> kitti_samples(const TrainDetectorJob& job, KittiSample
   return all;
 }
 
-// Simulated clusters added to KITTI training (their source stays -1: never held out).
-void add_simulated(const TrainDetectorJob& job, std::vector<ObjectSample>& train) {
-  if (job.mix_sim_per_class <= 0 && job.mix_sim_background <= 0) return;
+// What KITTI training adds to its training side, never held out: simulated
+// clusters and the clusters of KITTI raw drives (their source stays -1).
+std::vector<ObjectSample> extra_training_samples(const TrainDetectorJob& job) {
+  std::vector<ObjectSample> extra;
   if (job.mix_sim_per_class > 0) {
     spdlog::info("adding {} simulated clusters per class", job.mix_sim_per_class);
-    std::vector<ObjectSample> sim = simulate_object_set(job.mix_sim_per_class, job.sim, job.train.seed + 17);
-    train.insert(train.end(), std::make_move_iterator(sim.begin()), std::make_move_iterator(sim.end()));
+    extra = simulate_object_set(job.mix_sim_per_class, job.sim, job.train.seed + 17);
   }
   if (job.mix_sim_background > 0) {
     // Simulated objects do not look like KITTI's; simulated background
     // structures only widen what background looks like.
     spdlog::info("adding {} simulated background clusters", job.mix_sim_background);
     nn::Rng rng(job.train.seed + 19);
-    for (int i = 0; i < job.mix_sim_background; ++i) train.push_back(simulate_object(kBackground, job.sim, rng));
+    for (int i = 0; i < job.mix_sim_background; ++i) extra.push_back(simulate_object(kBackground, job.sim, rng));
   }
+  for (const std::string& drive : job.kitti_raw) {
+    KittiSampleStats st;
+    std::vector<ObjectSample> raw =
+        kitti_raw_samples(drive, kitti_sample_config(job, job.kitti_samples), job.kitti_raw_stride, job.train.seed, &st);
+    spdlog::info("KITTI raw {}: {} scans (every {}th, HDL-32E rings) -> {} background, {} car, {} pedestrian, {} cyclist "
+                 "samples",
+                 drive, st.frames, job.kitti_raw_stride, st.samples_per_class[0], st.samples_per_class[1],
+                 st.samples_per_class[2], st.samples_per_class[3]);
+    extra.insert(extra.end(), std::make_move_iterator(raw.begin()), std::make_move_iterator(raw.end()));
+  }
+  return extra;
+}
+
+void add_extra(const TrainDetectorJob& job, const std::vector<ObjectSample>& extra, std::vector<ObjectSample>& train) {
+  if (extra.empty()) return;
+  train.insert(train.end(), extra.begin(), extra.end());
   shuffle_samples(train, job.train.seed + 18);
 }
 
@@ -149,7 +172,7 @@ TrainDetectorResult run_train_detector(const TrainDetectorJob& job) {
     SampleSplit split = split_by_source(train, job.val_fraction, cfg.seed);
     train = std::move(split.train);
     val = std::move(split.val);
-    add_simulated(job, train);
+    add_extra(job, extra_training_samples(job), train);
   } else {
     // The first fraction of the shuffled clusters. Clusters of nearby scans of
     // one day are near copies: val_days gives the honest validation.
@@ -189,6 +212,7 @@ DetectorCvResult run_detector_cv(const TrainDetectorJob& job, int folds) {
 
   const std::vector<ObjectSample> train_all = kitti_samples(job, job.kitti_samples);
   const std::vector<ObjectSample> test_all = kitti_samples(job, KittiSamples::Clusters);
+  const std::vector<ObjectSample> extra = extra_training_samples(job);
   r.pooled.confusion.assign(kNumClasses, std::vector<int64_t>(kNumClasses, 0));
   double nll = 0;
   int64_t counted = 0;
@@ -201,7 +225,7 @@ DetectorCvResult run_detector_cv(const TrainDetectorJob& job, int folds) {
     for (const ObjectSample& s : test_all)
       if (in_fold(s)) test.push_back(s);
     shuffle_samples(train, job.train.seed + static_cast<uint64_t>(k));
-    add_simulated(job, train);
+    add_extra(job, extra, train);
     spdlog::info("fold {}/{}: {} frames held out, {} training and {} test clusters", k + 1, folds, held.size(),
                  train.size(), test.size());
     DetectorTrainConfig cfg = train_config(job);
@@ -214,6 +238,11 @@ DetectorCvResult run_detector_cv(const TrainDetectorJob& job, int folds) {
     train_detector(model, train, test, cfg);
     ClusterEval ev = evaluate_clusters(model, test, cfg.batch, cfg.z_from_ground);
     spdlog::info("fold {}: overall accuracy {:.3f}, mean accuracy {:.3f}", k + 1, ev.accuracy, ev.mean_accuracy);
+    // What this fold's model makes of the frames it did not see.
+    const std::vector<KittiClusterRecord> seen = write_kitti_cluster_images(
+        model, job.kitti_dir, kitti_sample_config(job, KittiSamples::Clusters), cfg.z_from_ground,
+        (fs::path(job.train.out_dir) / "images").string(), 0, held, job.train.seed);
+    r.clusters.insert(r.clusters.end(), seen.begin(), seen.end());
     for (int t = 0; t < kNumClasses; ++t)
       for (int p = 0; p < kNumClasses; ++p) r.pooled.confusion[t][p] += ev.confusion[t][p];
     int64_t n = 0;
@@ -235,6 +264,7 @@ DetectorCvResult run_detector_cv(const TrainDetectorJob& job, int folds) {
     j["folds"].push_back(f);
   }
   core::write_text_atomic((fs::path(job.train.out_dir) / "cv.json").string(), j.dump(2) + "\n");
+  write_cluster_csv((fs::path(job.train.out_dir) / "images" / "clusters.csv").string(), r.clusters);
   return r;
 }
 

@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "train/detector_training.hpp"
+#include "train/kitti_cluster_images.hpp"
 #include "train/kitti_samples.hpp"
 #include "train/mapping_samples.hpp"
 #include "train/synthetic_objects.hpp"
@@ -46,6 +47,11 @@ struct TrainDetectorJob {
   int per_class = 300;           // simulated clusters per class (without kitti_dir)
   int mix_sim_per_class = 0;     // with kitti_dir: simulated clusters per class added to the training side
   int mix_sim_background = 0;    // with kitti_dir: simulated background clusters only (walls, poles, bushes...)
+  // With kitti_dir: KITTI raw drives with tracklets (DATE/DATE_drive_NNNN_sync)
+  // whose every kitti_raw_stride-th scan adds box and cluster samples to the
+  // training side (kitti_raw_samples.hpp), never to validation.
+  std::vector<std::string> kitti_raw;
+  int kitti_raw_stride = 5;
   SyntheticObjectConfig sim;     // its max_points bounds the clusters of every source
   // Fine-tuning on mapping days.
   std::string data_root;         // SemanticKITTI-layout root
@@ -66,15 +72,18 @@ TrainDetectorResult run_train_detector(const TrainDetectorJob& job);
 // Frame-level cross-validation of KITTI pretraining (job.kitti_dir): the
 // labelled frames in a seeded order are dealt into `folds` folds; for each,
 // a fresh model is trained on the other folds' frames as run_train_detector
-// would (job.mix_sim_per_class simulated clusters added) and scored on the
+// would (job.mix_sim_per_class simulated clusters and the job.kitti_raw
+// drives' samples added) and scored on the
 // fold's frames as `eval detector --kitti` scores (the detector's clusters,
 // majority-labelled). Writes OUT/fold-K/ (each fold's training) and
 // OUT/cv.json: the pooled scores (detector_eval_json), each fold's scores
-// and frames.
+// and frames; OUT/images/: each frame as its fold's model sees it
+// (kitti_cluster_images.hpp) and clusters.csv, every test cluster.
 struct DetectorCvResult {
   ClusterEval pooled;                   // confusion summed over the folds
   std::vector<ClusterEval> folds;
   std::vector<std::vector<int>> fold_frames;
+  std::vector<KittiClusterRecord> clusters;  // every fold's test clusters, fold by fold
 };
 DetectorCvResult run_detector_cv(const TrainDetectorJob& job, int folds);
 

@@ -87,13 +87,18 @@ ClusterEval evaluate_detector_on_days(const mapping::Detector& detector, const s
   return ev;
 }
 
-ClusterEval evaluate_detector_on_kitti(const mapping::Detector& detector, const std::string& training_dir,
-                                       int max_frames, KittiSampleStats* stats) {
+KittiSampleConfig kitti_eval_config(const mapping::Detector& detector) {
   KittiSampleConfig kc;
   kc.ground = detector.config().ground;
   kc.clusters = detector.config().cluster;
   const int max_points = detector.config().max_points_per_cluster;
   kc.max_points = max_points > 0 ? max_points : kc.clusters.max_cluster_size;
+  return kc;
+}
+
+ClusterEval evaluate_detector_on_kitti(const mapping::Detector& detector, const std::string& training_dir,
+                                       int max_frames, KittiSampleStats* stats) {
+  const KittiSampleConfig kc = kitti_eval_config(detector);
   const std::vector<ObjectSample> samples = kitti_object_samples(training_dir, kc, /*seed=*/1, max_frames, stats);
   return evaluate_clusters(detector.model(), samples, 32, detector.config().z_from_ground);
 }

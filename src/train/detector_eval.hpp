@@ -25,6 +25,10 @@ ClusterEval evaluate_detector_on_days(const mapping::Detector& detector, const s
                                       const std::vector<std::string>& days, const MappingSampleConfig& config,
                                       MappingSampleStats* stats = nullptr);
 
+// How the detector's KITTI clusters are cut for scoring: its ground removal
+// and clustering, at most its max_points_per_cluster points per sample.
+KittiSampleConfig kitti_eval_config(const mapping::Detector& detector);
+
 // The KITTI object clusters of TRAINING_DIR (HDL-32E rings; ground removal
 // and clustering of the detector's configuration; at most
 // max_points_per_cluster points per sample), first `max_frames` frames

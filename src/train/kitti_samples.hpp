@@ -11,8 +11,11 @@
 #include <string>
 #include <vector>
 
+#include "data/kitti_object.hpp"
+#include "data/types.hpp"
 #include "mapping/clustering.hpp"
 #include "mapping/ground.hpp"
+#include "nn/rng.hpp"
 #include "train/synthetic_objects.hpp"
 
 namespace roctomap {
@@ -35,6 +38,10 @@ struct KittiSampleConfig {
   bool to_hdl32 = true;          // convert the HDL-64E scans to HDL-32E rings first
   int min_object_points = 10;    // boxes with fewer points are skipped
   int min_background_points = 10;
+  // Clusters: a cluster whose do-not-care points are at least as many as
+  // those of its majority class is skipped (it lies mostly in a region
+  // nobody labelled). Off: do-not-care points only abstain.
+  bool skip_mostly_dont_care = true;
   int max_points = 512;          // per sample (a random subset beyond)
   mapping::GroundConfig ground;
   mapping::ClusterConfig clusters;
@@ -50,5 +57,25 @@ struct KittiSampleStats {
 // `max_frames` > 0 limits the frames read. Deterministic for a seed.
 std::vector<ObjectSample> kitti_object_samples(const std::string& training_dir, const KittiSampleConfig& config,
                                                uint64_t seed, int max_frames = 0, KittiSampleStats* stats = nullptr);
+
+// The samples of one labelled scan of the source sensor (HDL-64E), appended
+// to `out` with `source`: `scan.label` holds the per-point classes (box
+// classes, do-not-care, background), `box_of` per point the object box
+// holding it (-1: none) and `box_class` that box's class (kCar..kCyclist for
+// every box a point names). The scan is converted to HDL-32E rings, its ground
+// removed and its clusters cut as the run-time detector does; the box and
+// cluster samples follow config.samples. Counts one frame in `st`. With
+// `converted`, the scan the samples were cut from (HDL-32E rings) is left there.
+void labelled_scan_samples(const data::Scan& scan, const std::vector<int32_t>& box_of,
+                           const std::vector<int>& box_class, const KittiSampleConfig& config, int64_t source,
+                           nn::Rng& rng, std::vector<ObjectSample>& out, KittiSampleStats& st,
+                           data::Scan* converted = nullptr);
+
+// The samples of one frame of TRAINING_DIR, appended to `out` exactly as
+// kitti_object_samples cuts them; returns the frame read (its labels and
+// boxes). With `converted`, the scan the samples were cut from.
+data::KittiObjectFrame kitti_frame_samples(const std::string& training_dir, int index, const KittiSampleConfig& config,
+                                           uint64_t seed, std::vector<ObjectSample>& out, KittiSampleStats& st,
+                                           data::Scan* converted = nullptr);
 
 }  // namespace roctomap

@@ -34,7 +34,27 @@ done
 if [ -n "$kitti" ] && [ -d "$kitti" ]; then
   run eval detector --model "$out/pre/detector.h5" --kitti "$kitti" --kitti-frames 1 --json "$out/kitti.json" >/dev/null
   grep -q '"overall_accuracy"' "$out/kitti.json" || { echo "kitti.json lacks overall_accuracy"; exit 1; }
+  # Each frame seen from above, and every scored cluster.
+  run eval detector --model "$out/pre/detector.h5" --kitti "$kitti" --kitti-frames 2 --images "$out/img" >/dev/null
+  [ -s "$out/img/000000.png" ] && [ -s "$out/img/000001.png" ] || { echo "--images wrote no frame images"; exit 1; }
+  head -1 "$out/img/clusters.csv" | grep -q '^frame,truth,predicted,confidence' || { echo "clusters.csv header"; exit 1; }
+  [ "$(wc -l < "$out/img/clusters.csv")" -gt 5 ] || { echo "clusters.csv has too few clusters"; exit 1; }
+  if run eval detector --model "$out/pre/detector.h5" --data "$out/sim" --images "$out/img2" 2>/dev/null; then
+    echo "accepted --images without --kitti"; exit 1
+  fi
+  # A KITTI raw drive's tracklets as more training samples.
+  raw="$kitti/../../kitti_raw/2011_09_26/2011_09_26_drive_0001_sync"
+  if [ -d "$raw" ]; then
+    run train detector --out "$out/raw" --kitti "$kitti" --kitti-frames 2 --kitti-raw "$raw" --kitti-raw-stride 25 \
+      --epochs 1 --steps 2 --quiet > "$out/raw.log" 2>&1 || { cat "$out/raw.log"; exit 1; }
+    grep -q "KITTI raw .*: 2 scans" "$out/raw.log" || { echo "no raw drive samples"; cat "$out/raw.log"; exit 1; }
+    if run train detector --out "$out/raw2" --kitti "$kitti" --kitti-raw "$out" --quiet > "$out/err.txt" 2>&1; then
+      echo "accepted a folder that is no drive"; exit 1
+    fi
+    grep -q "$(basename "$out")" "$out/err.txt" || { echo "error does not name the drive"; cat "$out/err.txt"; exit 1; }
+  fi
 fi
+if run train detector --out "$out/raw3" --kitti-raw "$out" --quiet 2>/dev/null; then echo "accepted --kitti-raw without --kitti"; exit 1; fi
 
 # Bad input: no source, two sources, a weight file that is not one, a day that does not exist.
 if run eval detector --model "$out/ft/detector.h5" 2>/dev/null; then echo "accepted no --kitti/--data"; exit 1; fi

@@ -6,8 +6,10 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <functional>
 
 #include "common/data_testing.hpp"
+#include "nn/rng.hpp"
 #include "data/kitti_object.hpp"
 #include "core/classes.hpp"
 #include "train/kitti_samples.hpp"
@@ -99,4 +101,86 @@ TEST(KittiSamples, EverySampleKnowsTheGroundUnderIt) {
     std::printf("%s: median ground level %.3f m (%zu samples)\n", class_names()[c].c_str(), v[v.size() / 2], v.size());
     EXPECT_NEAR(v[v.size() / 2], -1.73f, 0.25f) << class_names()[c];
   }
+}
+
+namespace {
+
+// A flat ground (z = -1.73 m, 0.1 m grid, x 4..16 m, y -6..6 m) and two
+// blobs of 0.5 m x 0.5 m x 1 m standing on it at (8, -3) and (8, 3), 121
+// points each; the blobs' points carry `left` and `right` labels per point.
+data::Scan two_blob_scan(const std::function<int32_t(int)>& left, const std::function<int32_t(int)>& right) {
+  data::Scan s;
+  for (int i = 0; i <= 120; ++i)
+    for (int j = 0; j <= 120; ++j) {
+      s.xyz.insert(s.xyz.end(), {4.0f + 0.1f * i, -6.0f + 0.1f * j, -1.73f});
+      s.label.push_back(kBackground);
+    }
+  for (int side = 0; side < 2; ++side)
+    for (int k = 0; k < 121; ++k) {
+      const float u = 0.05f * (k % 11), v = 0.1f * (k / 11);
+      s.xyz.insert(s.xyz.end(), {8.0f + (k % 2 ? u : 0.5f - u) * 0.98f, (side ? 3.0f : -3.0f) + 0.05f * ((k * 7) % 11),
+                                 -1.5f + v});
+      s.label.push_back(side ? right(k) : left(k));
+    }
+  s.instance.assign(s.size(), 0);
+  return s;
+}
+
+std::vector<ObjectSample> blob_samples(const data::Scan& scan, bool skip_mostly_dont_care) {
+  KittiSampleConfig cfg;
+  cfg.samples = KittiSamples::Clusters;
+  cfg.to_hdl32 = false;
+  cfg.skip_mostly_dont_care = skip_mostly_dont_care;
+  std::vector<ObjectSample> out;
+  KittiSampleStats st;
+  nn::Rng rng(1);
+  labelled_scan_samples(scan, std::vector<int32_t>(scan.size(), -1), {}, cfg, 7, rng, out, st);
+  return out;
+}
+
+}  // namespace
+
+// A cluster lies mostly in a region nobody labelled (a DontCare image
+// region, another vehicle's box): its few background points must not make it
+// a background sample. Here the left blob is 100 do-not-care points and 21
+// background ones, the right blob all background.
+TEST(KittiSamples, ClustersMostlyDoNotCareAreSkipped) {
+  const data::Scan scan = two_blob_scan([](int k) { return k < 100 ? kIgnoreLabel : kBackground; },
+                                        [](int) { return kBackground; });
+  const std::vector<ObjectSample> skipped = blob_samples(scan, true), kept = blob_samples(scan, false);
+  // Without the rule both blobs are background samples; with it only the right one.
+  ASSERT_EQ(kept.size(), 2u);
+  ASSERT_EQ(skipped.size(), 1u);
+  for (const ObjectSample& s : kept) EXPECT_EQ(s.label, kBackground);
+  EXPECT_GT(skipped[0].points[1], 0.0f) << "the kept blob is the labelled one (y = +3 m)";
+  EXPECT_EQ(skipped[0].source, 7);
+  // A blob with a few do-not-care points (its rim) keeps its class.
+  const data::Scan rim = two_blob_scan([](int k) { return k < 30 ? kIgnoreLabel : kCar; }, [](int) { return kBackground; });
+  const std::vector<ObjectSample> with_rim = blob_samples(rim, true);
+  ASSERT_EQ(with_rim.size(), 2u);
+  EXPECT_EQ(std::count_if(with_rim.begin(), with_rim.end(), [](const ObjectSample& s) { return s.label == kCar; }), 1);
+}
+
+// On the real frames the rule leaves out a few background clusters (parked
+// cars half inside a DontCare region) and nothing else changes class.
+TEST(KittiSamples, RealClustersMostlyDoNotCareAreFew) {
+  SKIP_WITHOUT_KITTI();
+  KittiSampleConfig cfg;
+  cfg.samples = KittiSamples::Clusters;
+  KittiSampleStats on, off;
+  kitti_object_samples(roctomap::testing::kKittiTraining, cfg, 1, 0, &on);
+  cfg.skip_mostly_dont_care = false;
+  kitti_object_samples(roctomap::testing::kKittiTraining, cfg, 1, 0, &off);
+  std::printf("background %ld -> %ld, car %ld -> %ld\n", static_cast<long>(off.samples_per_class[0]),
+              static_cast<long>(on.samples_per_class[0]), static_cast<long>(off.samples_per_class[1]),
+              static_cast<long>(on.samples_per_class[1]));
+  EXPECT_LT(on.samples_per_class[kBackground], off.samples_per_class[kBackground]);
+  EXPECT_GT(on.samples_per_class[kBackground], off.samples_per_class[kBackground] * 8 / 10);
+  for (int c = kCar; c <= kCyclist; ++c) {
+    EXPECT_LE(on.samples_per_class[c], off.samples_per_class[c]);
+    EXPECT_GE(on.samples_per_class[c], off.samples_per_class[c] - 3);
+  }
+  EXPECT_EQ(on.skipped_clusters - off.skipped_clusters,
+            (off.samples_per_class[0] + off.samples_per_class[1] + off.samples_per_class[2] + off.samples_per_class[3]) -
+                (on.samples_per_class[0] + on.samples_per_class[1] + on.samples_per_class[2] + on.samples_per_class[3]));
 }
