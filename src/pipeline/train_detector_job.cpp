@@ -76,7 +76,7 @@ std::vector<ObjectSample> extra_training_samples(const TrainDetectorJob& job) {
     KittiSampleStats st;
     std::vector<ObjectSample> raw =
         kitti_raw_samples(drive, kitti_sample_config(job, job.kitti_samples), job.kitti_raw_stride, job.train.seed, &st);
-    spdlog::info("KITTI raw {}: {} scans (every {}th, HDL-32E rings) -> {} background, {} car, {} pedestrian, {} cyclist "
+    spdlog::info("KITTI raw {}: {} scans (1 in {}, HDL-32E rings) -> {} background, {} car, {} pedestrian, {} cyclist "
                  "samples",
                  drive, st.frames, job.kitti_raw_stride, st.samples_per_class[0], st.samples_per_class[1],
                  st.samples_per_class[2], st.samples_per_class[3]);

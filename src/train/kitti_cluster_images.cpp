@@ -76,8 +76,8 @@ std::vector<KittiClusterRecord> write_kitti_cluster_images(const nn::PointNet& m
       const Eigen::Vector3f p = scan.point(k);
       // The labelled view darker: outside it nothing was annotated.
       const bool seen = data::in_camera_view(frame.calib, p);
-      const uint8_t g = seen ? 150 : 215;
-      canvas.fill_rect(pr.u(p.y()) - 0.5, pr.w(p.x()) - 0.5, 1, 1, {g, g, g});
+      const uint8_t g = seen ? 110 : 200;
+      canvas.fill_rect(pr.u(p.y()) - 0.75, pr.w(p.x()) - 0.75, 1.5, 1.5, {g, g, g});
     }
     for (size_t b = 0; b < frame.boxes.size(); ++b)
       if (frame.box_class[b] >= kCar) draw_box(canvas, pr, frame.boxes[b], mapping::class_colour(frame.box_class[b]));

@@ -5,11 +5,11 @@
 // --kitti` scores them (kitti_samples.hpp, Clusters).
 //
 // The image shows the frame converted to HDL-32E rings seen from above, x
-// (forward) up: ground points light grey, the others grey, the front
-// camera's view (where the labels are) outlined, each Car / Pedestrian /
-// Cyclist box in its class colour, and every scored cluster's network points
-// in the colour of the class predicted. A mistake is circled in red and
-// tagged "truth > prediction, confidence".
+// (forward) up, the sensor a black dot: points in grey, darker inside the
+// front camera's view (where the labels are), each Car / Pedestrian /
+// Cyclist box outlined in its class colour, and every scored cluster's
+// network points in the colour of the class predicted. A mistake is circled
+// in red and tagged "truth > prediction confidence".
 #include <string>
 #include <vector>
 
