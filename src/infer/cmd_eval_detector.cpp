@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <fstream>
 #include <memory>
+#include <optional>
 
 #include "data/day_list.hpp"
 #include "data/semantickitti.hpp"
@@ -70,8 +71,18 @@ void run_eval_detector(const EvalDetectorOptions& o) {
     }
   }
   std::printf("detector %s on %s\n\n%s", o.model.c_str(), source.c_str(), detector_eval_table(ev).c_str());
+  std::optional<FrameBootstrap> interval;
+  if (!o.kitti.empty() && !ev.labels.empty()) {
+    // A few frames' clusters: how far the scores can be trusted.
+    interval = bootstrap_cluster_evals({&ev});
+    std::printf("95%% intervals over frames (bootstrap, %d resamples): overall accuracy %.3f-%.3f, "
+                "mean accuracy %.3f-%.3f\n",
+                interval->resamples, interval->overall_accuracy.low, interval->overall_accuracy.high,
+                interval->mean_accuracy.low, interval->mean_accuracy.high);
+  }
   if (!o.json.empty()) {
     nlohmann::json j = detector_eval_json(ev);
+    if (interval) j["frame_bootstrap"] = frame_bootstrap_json(*interval);
     j["model"] = o.model;
     j["source"] = source;
     if (!timings.is_null()) j["timings_ms_per_scan"] = timings;

@@ -118,6 +118,10 @@ void add_train(CLI::App& app) {
       std::printf("%d-fold cross-validation by frame on %s (wrote %s/cv.json)\n\n%s", *cv_folds,
                   opts->kitti_dir.c_str(), opts->train.out_dir.c_str(), detector_eval_table(r.pooled).c_str());
       std::printf("overall accuracy %.3f, mean accuracy %.3f\n", r.pooled.accuracy, r.pooled.mean_accuracy);
+      std::printf("95%% intervals over frames (bootstrap, %d resamples): overall accuracy %.3f-%.3f, "
+                  "mean accuracy %.3f-%.3f\n",
+                  r.bootstrap.resamples, r.bootstrap.overall_accuracy.low, r.bootstrap.overall_accuracy.high,
+                  r.bootstrap.mean_accuracy.low, r.bootstrap.mean_accuracy.high);
       return;
     }
     pipeline::run_train_detector(*opts);

@@ -253,7 +253,11 @@ DetectorCvResult run_detector_cv(const TrainDetectorJob& job, int folds) {
     r.folds.push_back(std::move(ev));
   }
   finish_cluster_eval(r.pooled, nll, counted);
+  std::vector<const ClusterEval*> folds_scored;
+  for (const ClusterEval& ev : r.folds) folds_scored.push_back(&ev);
+  r.bootstrap = bootstrap_cluster_evals(folds_scored, 2000, job.train.seed);
   nlohmann::json j = detector_eval_json(r.pooled);
+  j["frame_bootstrap"] = frame_bootstrap_json(r.bootstrap);
   j["source"] = job.kitti_dir;
   j["folds"] = nlohmann::json::array();
   for (int k = 0; k < folds; ++k) {

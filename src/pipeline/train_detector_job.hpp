@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "train/detector_training.hpp"
+#include "train/frame_bootstrap.hpp"
 #include "train/kitti_cluster_images.hpp"
 #include "train/kitti_samples.hpp"
 #include "train/mapping_samples.hpp"
@@ -77,13 +78,15 @@ TrainDetectorResult run_train_detector(const TrainDetectorJob& job);
 // fold's frames as `eval detector --kitti` scores (the detector's clusters,
 // majority-labelled). Writes OUT/fold-K/ (each fold's training) and
 // OUT/cv.json: the pooled scores (detector_eval_json), each fold's scores
-// and frames; OUT/images/: each frame as its fold's model sees it
+// and frames, and a 95 % bootstrap interval over frames of the pooled
+// scores (frame_bootstrap.hpp); OUT/images/: each frame as its fold's model sees it
 // (kitti_cluster_images.hpp) and clusters.csv, every test cluster.
 struct DetectorCvResult {
   ClusterEval pooled;                   // confusion summed over the folds
   std::vector<ClusterEval> folds;
   std::vector<std::vector<int>> fold_frames;
   std::vector<KittiClusterRecord> clusters;  // every fold's test clusters, fold by fold
+  FrameBootstrap bootstrap;                  // of the pooled scores, over the frames
 };
 DetectorCvResult run_detector_cv(const TrainDetectorJob& job, int folds);
 

@@ -103,6 +103,24 @@ ClusterEval evaluate_detector_on_kitti(const mapping::Detector& detector, const 
   return evaluate_clusters(detector.model(), samples, 32, detector.config().z_from_ground);
 }
 
+FrameBootstrap bootstrap_cluster_evals(const std::vector<const ClusterEval*>& evals, int resamples, uint64_t seed) {
+  std::vector<int64_t> frame;
+  std::vector<int> truth, predicted;
+  int64_t unsourced = 0;
+  for (const ClusterEval* ev : evals) {
+    if (ev->sources.size() != ev->labels.size() || ev->probs.size() != ev->labels.size() * kNumClasses)
+      throw std::invalid_argument("bootstrap_cluster_evals: an evaluation without per-cluster sources and probabilities");
+    for (size_t i = 0; i < ev->labels.size(); ++i) {
+      const float* p = ev->probs.data() + i * kNumClasses;
+      // Frames are >= 0; each cluster without one gets a distinct negative id.
+      frame.push_back(ev->sources[i] >= 0 ? ev->sources[i] : -1 - unsourced++);
+      truth.push_back(ev->labels[i]);
+      predicted.push_back(static_cast<int>(std::max_element(p, p + kNumClasses) - p));
+    }
+  }
+  return bootstrap_by_frame(frame, truth, predicted, kNumClasses, resamples, 0.95, seed);
+}
+
 nlohmann::json detector_eval_json(const ClusterEval& ev) {
   nlohmann::json per_class = nlohmann::json::object();
   int64_t total = 0;

@@ -11,6 +11,7 @@
 
 #include "mapping/detector.hpp"
 #include "train/detector_training.hpp"
+#include "train/frame_bootstrap.hpp"
 #include "train/kitti_samples.hpp"
 #include "train/mapping_samples.hpp"
 
@@ -45,6 +46,13 @@ void finish_cluster_eval(ClusterEval& ev, double nll_sum, int64_t counted);
 //  "per_class": {"car": {"precision", "recall", "support"}, ...}}.
 // Fractions in [0, 1]; a precision with no prediction of the class, or a
 // recall with no cluster of it, is 0.
+// The bootstrap over frames (frame_bootstrap.hpp) of clusters scored by
+// evaluate_clusters (their labels, sources and argmax predictions); one or
+// more evaluations pooled, e.g. the folds of a cross-validation. A cluster
+// without a source (-1) counts as a frame of its own.
+FrameBootstrap bootstrap_cluster_evals(const std::vector<const ClusterEval*>& evals, int resamples = 2000,
+                                       uint64_t seed = 1);
+
 nlohmann::json detector_eval_json(const ClusterEval& ev);
 
 // The same as a fixed-width text table (per-class rows, then the confusion

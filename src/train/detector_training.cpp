@@ -109,6 +109,7 @@ ClusterEval evaluate_clusters(const nn::PointNet& model, const std::vector<Objec
       const int pred = static_cast<int>(std::max_element(p, p + kNumClasses) - p);
       ++ev.confusion[y][pred];
       ev.labels.push_back(y);
+      ev.sources.push_back(set[order[first + k]].source);
       ev.probs.insert(ev.probs.end(), p, p + kNumClasses);
       loss -= std::log(std::max(p[y], 1e-12f));
       ++counted;

@@ -77,6 +77,7 @@ struct ClusterEval {
   // [clusters, classes] (what a post-hoc prior correction works on).
   std::vector<int32_t> labels;
   std::vector<float> probs;
+  std::vector<int64_t> sources;  // each scored cluster's ObjectSample::source (its frame)
 };
 ClusterEval evaluate_clusters(const nn::PointNet& model, const std::vector<ObjectSample>& set, int batch,
                               bool z_from_ground = true);

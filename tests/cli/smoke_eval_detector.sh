@@ -34,6 +34,7 @@ done
 if [ -n "$kitti" ] && [ -d "$kitti" ]; then
   run eval detector --model "$out/pre/detector.h5" --kitti "$kitti" --kitti-frames 1 --json "$out/kitti.json" >/dev/null
   grep -q '"overall_accuracy"' "$out/kitti.json" || { echo "kitti.json lacks overall_accuracy"; exit 1; }
+  grep -q '"frame_bootstrap"' "$out/kitti.json" || { echo "kitti.json lacks the bootstrap interval"; exit 1; }
   # Each frame seen from above, and every scored cluster.
   run eval detector --model "$out/pre/detector.h5" --kitti "$kitti" --kitti-frames 2 --images "$out/img" >/dev/null
   [ -s "$out/img/000000.png" ] && [ -s "$out/img/000001.png" ] || { echo "--images wrote no frame images"; exit 1; }

@@ -50,8 +50,28 @@ TEST_F(DetectorCv, FoldsPartitionTheFramesAndPoolTheirScores) {
       pooled_total += sum;
     }
   EXPECT_GT(pooled_total, 50) << "every fold scores its frames' clusters";
+  // Every test cluster is in the records (as its fold's model saw it), and
+  // every frame has its image.
+  ASSERT_EQ(static_cast<int64_t>(r.clusters.size()), pooled_total);
+  std::vector<std::vector<int64_t>> recorded(kNumClasses, std::vector<int64_t>(kNumClasses, 0));
+  for (const KittiClusterRecord& c : r.clusters) ++recorded[c.truth][c.predicted];
+  EXPECT_EQ(recorded, r.pooled.confusion);
+  for (int frame : seen)
+    EXPECT_TRUE(std::filesystem::exists(path("cv") + "/images/" + data::kitti_frame_name(frame) + ".png")) << frame;
+  std::ifstream csv(path("cv") + "/images/clusters.csv");
+  std::string line;
+  int64_t lines = 0;
+  while (std::getline(csv, line)) ++lines;
+  EXPECT_EQ(lines, pooled_total + 1);
+  // The interval over frames holds the pooled scores.
+  EXPECT_LE(r.bootstrap.overall_accuracy.low, r.pooled.accuracy);
+  EXPECT_GE(r.bootstrap.overall_accuracy.high, r.pooled.accuracy);
+  EXPECT_LE(r.bootstrap.mean_accuracy.low, r.pooled.mean_accuracy);
+  EXPECT_GE(r.bootstrap.mean_accuracy.high, r.pooled.mean_accuracy);
+  EXPECT_LT(r.bootstrap.mean_accuracy.low, r.bootstrap.mean_accuracy.high) << "6 frames leave room for doubt";
   std::ifstream in(path("cv") + "/cv.json");
   const nlohmann::json j = nlohmann::json::parse(in);
+  EXPECT_EQ(j["frame_bootstrap"]["mean_accuracy"][0].get<double>(), r.bootstrap.mean_accuracy.low);
   EXPECT_EQ(j["folds"].size(), 3u);
   EXPECT_EQ(j["confusion"], nlohmann::json(r.pooled.confusion));
   EXPECT_DOUBLE_EQ(j["overall_accuracy"].get<double>(), r.pooled.accuracy);

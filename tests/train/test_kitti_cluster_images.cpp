@@ -12,6 +12,7 @@
 #include "core/image.hpp"
 #include "nn/models/pointnet.hpp"
 #include "nn/rng.hpp"
+#include "train/detector_eval.hpp"
 #include "train/detector_training.hpp"
 #include "train/kitti_cluster_images.hpp"
 
@@ -48,6 +49,12 @@ TEST(KittiClusterImages, RecordsAreTheScoredClusters) {
     wrong += r.truth != r.predicted;
   }
   EXPECT_EQ(confusion, ev.confusion);
+  // The evaluation knows each cluster's frame (for the bootstrap over frames).
+  ASSERT_EQ(ev.sources.size(), samples.size());
+  for (size_t i = 0; i < samples.size(); ++i) EXPECT_EQ(ev.sources[i], samples[i].source);
+  const FrameBootstrap b = bootstrap_cluster_evals({&ev}, 500);
+  EXPECT_LE(b.overall_accuracy.low, ev.accuracy);
+  EXPECT_GE(b.overall_accuracy.high, ev.accuracy);
   ASSERT_GT(wrong, 0);
 
   // One image a frame, 80 m x 80 m at 8 px/m, with the mistakes circled in red.
