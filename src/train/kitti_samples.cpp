@@ -1,5 +1,8 @@
 #include "train/kitti_samples.hpp"
 
+#include <stdexcept>
+#include <string>
+
 #include "data/hdl32.hpp"
 #include "data/kitti_object.hpp"
 #include "core/classes.hpp"
@@ -30,13 +33,16 @@ void labelled_scan_samples(const data::Scan& source_scan, const std::vector<int3
                            const std::vector<int>& box_class, const KittiSampleConfig& config, int64_t source,
                            nn::Rng& rng, std::vector<ObjectSample>& out, KittiSampleStats& st,
                            data::Scan* converted) {
+  if (box_of.size() != source_scan.size())
+    throw std::invalid_argument("labelled_scan_samples: " + std::to_string(box_of.size()) + " box indices for " +
+                                std::to_string(source_scan.size()) + " points");
   data::Scan local_scan;
   data::Scan& scan = converted ? *converted : local_scan;
-  scan = source_scan;
   std::vector<int32_t> kept;
   if (config.to_hdl32) {
     scan = data::convert_to_hdl32(source_scan, {}, &kept);
   } else {
+    scan = source_scan;
     kept.resize(source_scan.size());
     for (size_t k = 0; k < kept.size(); ++k) kept[k] = static_cast<int32_t>(k);
   }
@@ -48,7 +54,7 @@ void labelled_scan_samples(const data::Scan& source_scan, const std::vector<int3
     // Objects: the points of each box.
     std::vector<std::vector<int32_t>> per_box(box_class.size());
     for (size_t k = 0; k < kept.size(); ++k)
-      if (box_of[kept[k]] >= 0) per_box[box_of[kept[k]]].push_back(static_cast<int32_t>(k));
+      if (box_of[kept[k]] >= 0) per_box.at(static_cast<size_t>(box_of[kept[k]])).push_back(static_cast<int32_t>(k));
     for (size_t b = 0; b < per_box.size(); ++b) {
       if (static_cast<int>(per_box[b].size()) < config.min_object_points) continue;
       out.push_back(take(scan, per_box[b], box_class[b], config.max_points, rng));
@@ -63,9 +69,10 @@ void labelled_scan_samples(const data::Scan& source_scan, const std::vector<int3
       // Every class by the majority of the cluster's points.
       label = majority_label(scan.label, c.indices);
       if (label != kIgnoreLabel && config.skip_mostly_dont_care) {
-        // The region holding most of the cluster's points decides: more
+        // The region holding most of the cluster's points decides: as many
         // do-not-care points (another vehicle's box, a DontCare region, the
-        // rim of a box) than points of its class leave it unscored.
+        // rim of a box, outside the camera's view) as points of its class,
+        // or more, leave it unscored.
         int64_t ignored = 0, top = 0;
         for (int32_t i : c.indices) {
           const int32_t y = scan.label[i];
