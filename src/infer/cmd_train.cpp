@@ -63,7 +63,7 @@ void add_train(CLI::App& app) {
       ->capture_default_str()->check(CLI::PositiveNumber)->needs("--kitti-raw");
   auto cv_folds = std::make_shared<int>(0);
   det->add_option("--cv", *cv_folds,
-                  "With --kitti: K-fold cross-validation by frame (OUT/fold-K/, OUT/cv.json) instead of one training")
+                  "With --kitti: K-fold cross-validation by frame (OUT/fold-K/, OUT/cv.json, OUT/images/) instead of one training")
       ->check(CLI::Range(2, 100))->needs("--kitti");
   det->add_option("--epochs", opts->train.epochs, "Epochs (40 with --kitti and 10 with --data unless given)")->capture_default_str()->check(CLI::PositiveNumber);
   det->add_option("--lr", opts->train.lr, "Initial learning rate (Adam)")->capture_default_str()->check(CLI::PositiveNumber);
