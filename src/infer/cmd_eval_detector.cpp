@@ -40,15 +40,17 @@ void run_eval_detector(const EvalDetectorOptions& o) {
   nlohmann::json timings;
   if (!o.kitti.empty()) {
     KittiSampleStats st;
-    ev = evaluate_detector_on_kitti(detector, o.kitti, o.kitti_frames, &st);
-    source = "KITTI " + o.kitti + " (" + std::to_string(st.frames) + " frames, HDL-32E rings)";
-    if (!o.images.empty()) {
+    if (o.images.empty()) {
+      ev = evaluate_detector_on_kitti(detector, o.kitti, o.kitti_frames, &st);
+    } else {
+      // The same clusters and scores, with each frame's picture on the way.
       const std::vector<KittiClusterRecord> records =
           write_kitti_cluster_images(detector.model(), o.kitti, kitti_eval_config(detector),
-                                     detector.config().z_from_ground, o.images, o.kitti_frames);
+                                     detector.config().z_from_ground, o.images, o.kitti_frames, {}, 1, {}, &ev, &st);
       write_cluster_csv((std::filesystem::path(o.images) / "clusters.csv").string(), records);
       spdlog::info("wrote {} frame images and clusters.csv to {}", st.frames, o.images);
     }
+    source = "KITTI " + o.kitti + " (" + std::to_string(st.frames) + " frames, HDL-32E rings)";
   } else {
     const std::vector<std::string> days = data::parse_day_list(o.days, data::list_sequences(o.data));
     MappingSampleStats st;

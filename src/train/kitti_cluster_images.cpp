@@ -11,6 +11,7 @@
 #include "core/image.hpp"
 #include "data/box.hpp"
 #include "mapping/map_export.hpp"
+#include "train/detector_eval.hpp"
 #include "train/detector_training.hpp"
 
 namespace roctomap {
@@ -45,7 +46,8 @@ std::vector<KittiClusterRecord> write_kitti_cluster_images(const nn::PointNet& m
                                                            const KittiSampleConfig& config, bool z_from_ground,
                                                            const std::string& out_dir, int max_frames,
                                                            const std::vector<int>& only, uint64_t seed,
-                                                           const ClusterImageConfig& view) {
+                                                           const ClusterImageConfig& view, ClusterEval* pooled,
+                                                           KittiSampleStats* stats) {
   namespace fs = std::filesystem;
   fs::create_directories(out_dir);
   std::vector<int> frames = data::list_labelled_kitti_frames(training_dir);
@@ -62,13 +64,25 @@ std::vector<KittiClusterRecord> write_kitti_cluster_images(const nn::PointNet& m
   const int width = static_cast<int>(std::lround((view.y_max - view.y_min) * view.pixels_per_metre));
   const int height = static_cast<int>(std::lround((view.x_max - view.x_min) * view.pixels_per_metre));
   std::vector<KittiClusterRecord> records;
+  KittiSampleStats local_stats;
+  KittiSampleStats& st = stats ? *stats : local_stats;
+  ClusterEval all;
+  all.confusion.assign(kNumClasses, std::vector<int64_t>(kNumClasses, 0));
+  double nll = 0;
   for (int index : frames) {
     std::vector<ObjectSample> samples;
-    KittiSampleStats st;
     data::Scan scan;
     const data::KittiObjectFrame frame = kitti_frame_samples(training_dir, index, kc, seed, samples, st, &scan);
     const ClusterEval ev = evaluate_clusters(model, samples, 32, z_from_ground);
     if (ev.labels.size() != samples.size()) throw std::logic_error("write_kitti_cluster_images: unscored clusters");
+    if (pooled) {
+      for (int t = 0; t < kNumClasses; ++t)
+        for (int p = 0; p < kNumClasses; ++p) all.confusion[t][p] += ev.confusion[t][p];
+      nll += ev.loss * static_cast<double>(ev.labels.size());
+      all.labels.insert(all.labels.end(), ev.labels.begin(), ev.labels.end());
+      all.probs.insert(all.probs.end(), ev.probs.begin(), ev.probs.end());
+      all.sources.insert(all.sources.end(), ev.sources.begin(), ev.sources.end());
+    }
 
     Image img(width, height, {255, 255, 255});
     Canvas canvas(img);
@@ -126,6 +140,10 @@ std::vector<KittiClusterRecord> write_kitti_cluster_images(const nn::PointNet& m
     canvas.text(12 + 10 * view.pixels_per_metre, height - 8, "10 m", {0, 0, 0}, 11);
     canvas.finish();
     write_png(img, (fs::path(out_dir) / (data::kitti_frame_name(index) + ".png")).string());
+  }
+  if (pooled) {
+    finish_cluster_eval(all, nll, static_cast<int64_t>(all.labels.size()));
+    *pooled = std::move(all);
   }
   return records;
 }

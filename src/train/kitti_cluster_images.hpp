@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "nn/models/pointnet.hpp"
+#include "train/detector_training.hpp"
 #include "train/kitti_samples.hpp"
 
 namespace roctomap {
@@ -39,11 +40,15 @@ struct KittiClusterRecord {
 // does not have), and writes their images to OUT (created). Samples are cut
 // with `seed` as kitti_object_samples cuts them (1: as
 // evaluate_detector_on_kitti does), so the records count that confusion.
+// With `pooled`, the frames' evaluation (as evaluate_clusters scores all of
+// their samples at once) is left there, and with `stats` their sample counts,
+// so a caller need not score the frames a second time.
 std::vector<KittiClusterRecord> write_kitti_cluster_images(const nn::PointNet& model, const std::string& training_dir,
                                                            const KittiSampleConfig& config, bool z_from_ground,
                                                            const std::string& out_dir, int max_frames = 0,
                                                            const std::vector<int>& frames = {}, uint64_t seed = 1,
-                                                           const ClusterImageConfig& view = {});
+                                                           const ClusterImageConfig& view = {},
+                                                           ClusterEval* pooled = nullptr, KittiSampleStats* stats = nullptr);
 
 // The records as CSV (frame, truth, predicted, confidence, points, x, y, z,
 // range, extent), written atomically.

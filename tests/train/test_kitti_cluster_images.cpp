@@ -29,8 +29,10 @@ TEST(KittiClusterImages, RecordsAreTheScoredClusters) {
   cfg.samples = KittiSamples::Clusters;
   cfg.max_points = 64;
   const fs::path out = fs::temp_directory_path() / ("roctomap_test_cluster_images_" + std::to_string(::getpid()));
-  const std::vector<KittiClusterRecord> records =
-      write_kitti_cluster_images(model, roctomap::testing::kKittiTraining, cfg, true, out.string(), 2);
+  ClusterEval pooled;
+  KittiSampleStats st;
+  const std::vector<KittiClusterRecord> records = write_kitti_cluster_images(
+      model, roctomap::testing::kKittiTraining, cfg, true, out.string(), 2, {}, 1, {}, &pooled, &st);
 
   // The same clusters and predictions as the evaluation of the first two frames.
   const std::vector<ObjectSample> samples = kitti_object_samples(roctomap::testing::kKittiTraining, cfg, 1, 2);
@@ -49,6 +51,13 @@ TEST(KittiClusterImages, RecordsAreTheScoredClusters) {
     wrong += r.truth != r.predicted;
   }
   EXPECT_EQ(confusion, ev.confusion);
+  // The pooled evaluation of the image pass is the evaluation itself.
+  EXPECT_EQ(pooled.confusion, ev.confusion);
+  EXPECT_EQ(pooled.labels, ev.labels);
+  EXPECT_EQ(pooled.sources, ev.sources);
+  EXPECT_NEAR(pooled.loss, ev.loss, 1e-9);
+  EXPECT_DOUBLE_EQ(pooled.mean_accuracy, ev.mean_accuracy);
+  EXPECT_EQ(st.frames, 2);
   // The evaluation knows each cluster's frame (for the bootstrap over frames).
   ASSERT_EQ(ev.sources.size(), samples.size());
   for (size_t i = 0; i < samples.size(); ++i) EXPECT_EQ(ev.sources[i], samples[i].source);
