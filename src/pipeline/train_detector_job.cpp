@@ -213,9 +213,6 @@ DetectorCvResult run_detector_cv(const TrainDetectorJob& job, int folds) {
   const std::vector<ObjectSample> train_all = kitti_samples(job, job.kitti_samples);
   const std::vector<ObjectSample> test_all = kitti_samples(job, KittiSamples::Clusters);
   const std::vector<ObjectSample> extra = extra_training_samples(job);
-  r.pooled.confusion.assign(kNumClasses, std::vector<int64_t>(kNumClasses, 0));
-  double nll = 0;
-  int64_t counted = 0;
   for (int k = 0; k < folds; ++k) {
     const std::vector<int>& held = r.fold_frames[k];
     auto in_fold = [&](const ObjectSample& s) { return std::find(held.begin(), held.end(), s.source) != held.end(); };
@@ -243,19 +240,12 @@ DetectorCvResult run_detector_cv(const TrainDetectorJob& job, int folds) {
         model, job.kitti_dir, kitti_sample_config(job, KittiSamples::Clusters), cfg.z_from_ground,
         (fs::path(job.train.out_dir) / "images").string(), 0, held, job.train.seed);
     r.clusters.insert(r.clusters.end(), seen.begin(), seen.end());
-    for (int t = 0; t < kNumClasses; ++t)
-      for (int p = 0; p < kNumClasses; ++p) r.pooled.confusion[t][p] += ev.confusion[t][p];
-    int64_t n = 0;
-    for (const auto& row : ev.confusion)
-      for (int64_t v : row) n += v;
-    nll += ev.loss * static_cast<double>(n);
-    counted += n;
     r.folds.push_back(std::move(ev));
   }
-  finish_cluster_eval(r.pooled, nll, counted);
   std::vector<const ClusterEval*> folds_scored;
   for (const ClusterEval& ev : r.folds) folds_scored.push_back(&ev);
-  r.bootstrap = bootstrap_cluster_evals(folds_scored, 2000, job.train.seed);
+  r.pooled = pool_cluster_evals(folds_scored);
+  r.bootstrap = bootstrap_cluster_evals({&r.pooled}, 2000, job.train.seed);
   nlohmann::json j = detector_eval_json(r.pooled);
   j["frame_bootstrap"] = frame_bootstrap_json(r.bootstrap);
   j["source"] = job.kitti_dir;

@@ -103,6 +103,28 @@ ClusterEval evaluate_detector_on_kitti(const mapping::Detector& detector, const 
   return evaluate_clusters(detector.model(), samples, 32, detector.config().z_from_ground);
 }
 
+ClusterEval pool_cluster_evals(const std::vector<const ClusterEval*>& evals) {
+  ClusterEval pooled;
+  pooled.confusion.assign(kNumClasses, std::vector<int64_t>(kNumClasses, 0));
+  double nll = 0;
+  int64_t counted = 0;
+  for (const ClusterEval* ev : evals) {
+    int64_t n = 0;
+    for (int t = 0; t < kNumClasses; ++t)
+      for (int p = 0; p < kNumClasses; ++p) {
+        pooled.confusion[t][p] += ev->confusion[t][p];
+        n += ev->confusion[t][p];
+      }
+    nll += ev->loss * static_cast<double>(n);
+    counted += n;
+    pooled.labels.insert(pooled.labels.end(), ev->labels.begin(), ev->labels.end());
+    pooled.probs.insert(pooled.probs.end(), ev->probs.begin(), ev->probs.end());
+    pooled.sources.insert(pooled.sources.end(), ev->sources.begin(), ev->sources.end());
+  }
+  finish_cluster_eval(pooled, nll, counted);
+  return pooled;
+}
+
 FrameBootstrap bootstrap_cluster_evals(const std::vector<const ClusterEval*>& evals, int resamples, uint64_t seed) {
   std::vector<int64_t> frame;
   std::vector<int> truth, predicted;

@@ -46,6 +46,12 @@ void finish_cluster_eval(ClusterEval& ev, double nll_sum, int64_t counted);
 //  "per_class": {"car": {"precision", "recall", "support"}, ...}}.
 // Fractions in [0, 1]; a precision with no prediction of the class, or a
 // recall with no cluster of it, is 0.
+// Several evaluations as one: confusions summed, the mean NLL weighted by
+// each one's clusters, the per-cluster labels, probabilities and sources
+// concatenated, the accuracies recomputed (the folds of a cross-validation,
+// the frames of an image pass).
+ClusterEval pool_cluster_evals(const std::vector<const ClusterEval*>& evals);
+
 // The bootstrap over frames (frame_bootstrap.hpp) of clusters scored by
 // evaluate_clusters (their labels, sources and argmax predictions); one or
 // more evaluations pooled, e.g. the folds of a cross-validation. A cluster

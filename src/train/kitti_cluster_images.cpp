@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <utility>
 
 #include "core/atomic_file.hpp"
 #include "core/canvas.hpp"
@@ -66,23 +67,13 @@ std::vector<KittiClusterRecord> write_kitti_cluster_images(const nn::PointNet& m
   std::vector<KittiClusterRecord> records;
   KittiSampleStats local_stats;
   KittiSampleStats& st = stats ? *stats : local_stats;
-  ClusterEval all;
-  all.confusion.assign(kNumClasses, std::vector<int64_t>(kNumClasses, 0));
-  double nll = 0;
+  std::vector<ClusterEval> per_frame;  // with `pooled`
   for (int index : frames) {
     std::vector<ObjectSample> samples;
     data::Scan scan;
     const data::KittiObjectFrame frame = kitti_frame_samples(training_dir, index, kc, seed, samples, st, &scan);
-    const ClusterEval ev = evaluate_clusters(model, samples, 32, z_from_ground);
+    ClusterEval ev = evaluate_clusters(model, samples, 32, z_from_ground);
     if (ev.labels.size() != samples.size()) throw std::logic_error("write_kitti_cluster_images: unscored clusters");
-    if (pooled) {
-      for (int t = 0; t < kNumClasses; ++t)
-        for (int p = 0; p < kNumClasses; ++p) all.confusion[t][p] += ev.confusion[t][p];
-      nll += ev.loss * static_cast<double>(ev.labels.size());
-      all.labels.insert(all.labels.end(), ev.labels.begin(), ev.labels.end());
-      all.probs.insert(all.probs.end(), ev.probs.begin(), ev.probs.end());
-      all.sources.insert(all.sources.end(), ev.sources.begin(), ev.sources.end());
-    }
 
     Image img(width, height, {255, 255, 255});
     Canvas canvas(img);
@@ -140,10 +131,12 @@ std::vector<KittiClusterRecord> write_kitti_cluster_images(const nn::PointNet& m
     canvas.text(12 + 10 * view.pixels_per_metre, height - 8, "10 m", {0, 0, 0}, 11);
     canvas.finish();
     write_png(img, (fs::path(out_dir) / (data::kitti_frame_name(index) + ".png")).string());
+    if (pooled) per_frame.push_back(std::move(ev));
   }
   if (pooled) {
-    finish_cluster_eval(all, nll, static_cast<int64_t>(all.labels.size()));
-    *pooled = std::move(all);
+    std::vector<const ClusterEval*> frames_scored;
+    for (const ClusterEval& ev : per_frame) frames_scored.push_back(&ev);
+    *pooled = pool_cluster_evals(frames_scored);
   }
   return records;
 }
