@@ -36,7 +36,8 @@ int ring_of(const Eigen::Vector3f& p, const std::vector<double>& elevations, dou
 
 Scan convert_to_hdl32(const Scan& scan, const Hdl32Config& config, std::vector<int32_t>* kept_indices,
                       std::vector<int>* rings) {
-  const std::vector<double> elevations = hdl32_elevations_deg();
+  std::vector<double> elevations = hdl32_elevations_deg();
+  for (double& e : elevations) e += config.elevation_offset_deg;
   const size_t n = scan.size();
   const Eigen::Vector3f origin(0.0f, 0.0f, static_cast<float>(config.sensor_height_offset));
   const bool has_intensity = scan.intensity.size() == n;

@@ -46,6 +46,11 @@ struct Hdl32Config {
   // elevations are measured from (0, 0, sensor_height_offset). The output
   // points stay in the scan's frame.
   double sensor_height_offset = 0.0;
+  // Tilt of the virtual HDL-32E, degrees: every beam elevation is shifted by
+  // this much. Shifts within one beam spacing (4/3 degree) pick other
+  // HDL-64E rings, so one KITTI scan gives several distinct HDL-32E scans
+  // (KittiSampleConfig::ring_phases).
+  double elevation_offset_deg = 0.0;
   // Vertical field of view of the source sensor (HDL-64E), degrees: only the
   // HDL-32E beams inside it are kept.
   double source_min_elevation_deg = -24.9;

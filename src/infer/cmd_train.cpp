@@ -49,6 +49,10 @@ void add_train(CLI::App& app) {
   det->add_option("--kitti-samples", opts->kitti_samples,
                   "KITTI training samples: the detector's majority-labelled clusters, the box points, or both")
       ->transform(CLI::CheckedTransformer(kitti_samples, CLI::ignore_case))->default_str("both")->needs("--kitti");
+  det->add_option("--kitti-ring-phases", opts->kitti_ring_phases,
+                  "With --kitti: convert each training scan to HDL-32E rings this many times, the beams shifted by "
+                  "a fraction of their spacing (1: once; validation and scoring always once)")
+      ->capture_default_str()->check(CLI::Range(1, 16))->needs("--kitti");
   det->add_option("--mix-sim", opts->mix_sim_per_class,
                   "With --kitti: add this many simulated clusters per class to the training side")
       ->capture_default_str()->check(CLI::NonNegativeNumber)->needs("--kitti");

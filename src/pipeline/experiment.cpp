@@ -12,6 +12,7 @@
 #include "mapping/occupancy.hpp"
 #include "pipeline/experiment_report.hpp"
 #include "pipeline/experiment_stages.hpp"
+#include "pipeline/train_detector_job.hpp"
 #include "train/synthetic_objects.hpp"
 
 namespace roctomap::pipeline {
@@ -71,6 +72,7 @@ std::vector<StageTime> run_experiment(const ExperimentConfig& c) {
                        {"mix_sim", c.kitti_dir.empty() ? 0 : c.pretrain_mix_sim},
                        {"train", detector_train_json(c.pretrain)}, {"max_points", SyntheticObjectConfig{}.max_points},
                        {"band_merge", mapping::ClusterConfig{}.merge_across_bands},
+                       {"ring_phases", c.kitti_dir.empty() ? 1 : TrainDetectorJob{}.kitti_ring_phases},
                        {"z_from_ground", c.z_from_ground}};
   times.push_back(run_stage("pretrain detector", pre_dir, pre_in,
                             [&](bool resume) { return pretrain_detector_stage(c, pre_dir, resume); }));
@@ -82,6 +84,7 @@ std::vector<StageTime> run_experiment(const ExperimentConfig& c) {
                        {"scan_stride", c.finetune_scan_stride}, {"train", detector_train_json(c.finetune)},
                        {"max_points", SyntheticObjectConfig{}.max_points},
                        {"band_merge", mapping::ClusterConfig{}.merge_across_bands},
+                       {"ring_phases", c.kitti_dir.empty() ? 1 : TrainDetectorJob{}.kitti_ring_phases},
                        {"z_from_ground", c.z_from_ground}};
   times.push_back(run_stage("fine-tune detector", det_dir, det_in, [&](bool resume) {
     return finetune_detector_stage(c, root, pre_weights, det_dir, resume);

@@ -37,22 +37,26 @@ void shuffle_samples(std::vector<ObjectSample>& all, uint64_t seed) {
   for (size_t i = all.size(); i > 1; --i) std::swap(all[i - 1], all[shuffle.below(i)]);
 }
 
-KittiSampleConfig kitti_sample_config(const TrainDetectorJob& job, KittiSamples which) {
+// The sampling of job's KITTI scans; `training` converts each scan
+// job.kitti_ring_phases times, scoring once.
+KittiSampleConfig kitti_sample_config(const TrainDetectorJob& job, KittiSamples which, bool training) {
   KittiSampleConfig kc;
   kc.samples = which;
+  kc.ring_phases = training ? job.kitti_ring_phases : 1;
   kc.max_points = job.sim.max_points;
   kc.ground = job.mapping.detector.ground;
   kc.clusters = job.mapping.detector.cluster;
   return kc;
 }
 
-std::vector<ObjectSample> kitti_samples(const TrainDetectorJob& job, KittiSamples which) {
-  const KittiSampleConfig kc = kitti_sample_config(job, which);
+std::vector<ObjectSample> kitti_samples(const TrainDetectorJob& job, KittiSamples which, bool training) {
+  const KittiSampleConfig kc = kitti_sample_config(job, which, training);
   KittiSampleStats st;
   std::vector<ObjectSample> all = kitti_object_samples(job.kitti_dir, kc, job.train.seed, job.kitti_frames, &st);
-  spdlog::info("KITTI {}: {} frames (HDL-32E rings) -> {} background, {} car, {} pedestrian, {} cyclist samples ({})",
-               job.kitti_dir, st.frames, st.samples_per_class[0], st.samples_per_class[1], st.samples_per_class[2],
-               st.samples_per_class[3],
+  spdlog::info("KITTI {}: {} frames (HDL-32E rings{}) -> {} background, {} car, {} pedestrian, {} cyclist samples ({})",
+               job.kitti_dir, st.frames,
+               kc.ring_phases > 1 ? fmt::format(", {} ring phases", kc.ring_phases) : std::string(),
+               st.samples_per_class[0], st.samples_per_class[1], st.samples_per_class[2], st.samples_per_class[3],
                which == KittiSamples::Boxes ? "box points" : which == KittiSamples::Clusters ? "clusters" : "clusters and box points");
   return all;
 }
@@ -75,7 +79,7 @@ std::vector<ObjectSample> extra_training_samples(const TrainDetectorJob& job) {
   for (const std::string& drive : job.kitti_raw) {
     KittiSampleStats st;
     std::vector<ObjectSample> raw =
-        kitti_raw_samples(drive, kitti_sample_config(job, job.kitti_samples), job.kitti_raw_stride, job.train.seed, &st);
+        kitti_raw_samples(drive, kitti_sample_config(job, job.kitti_samples, true), job.kitti_raw_stride, job.train.seed, &st);
     spdlog::info("KITTI raw {}: {} scans (1 in {}, HDL-32E rings) -> {} background, {} car, {} pedestrian, {} cyclist "
                  "samples",
                  drive, st.frames, job.kitti_raw_stride, st.samples_per_class[0], st.samples_per_class[1],
@@ -104,7 +108,7 @@ std::vector<ObjectSample> training_samples(const TrainDetectorJob& job, TrainDet
     log_mapping_samples(job.data_root + " days " + job.days, r.mapping);
     shuffle_samples(all, seed);
   } else if (!job.kitti_dir.empty()) {
-    all = kitti_samples(job, job.kitti_samples);
+    all = kitti_samples(job, job.kitti_samples, true);
     // Shuffled before the validation split: the samples come frame by frame.
     shuffle_samples(all, seed);
   } else {
@@ -171,7 +175,9 @@ TrainDetectorResult run_train_detector(const TrainDetectorJob& job) {
     // Whole KITTI frames held out: no frame's clusters on both sides.
     SampleSplit split = split_by_source(train, job.val_fraction, cfg.seed);
     train = std::move(split.train);
-    val = std::move(split.val);
+    // Validated as scored: the first conversion of each held-out frame.
+    for (ObjectSample& s : split.val)
+      if (s.view == 0) val.push_back(std::move(s));
     add_extra(job, extra_training_samples(job), train);
   } else {
     // The first fraction of the shuffled clusters. Clusters of nearby scans of
@@ -210,8 +216,8 @@ DetectorCvResult run_detector_cv(const TrainDetectorJob& job, int folds) {
   for (size_t i = 0; i < frames.size(); ++i) r.fold_frames[i % folds].push_back(frames[i]);
   for (auto& f : r.fold_frames) std::sort(f.begin(), f.end());
 
-  const std::vector<ObjectSample> train_all = kitti_samples(job, job.kitti_samples);
-  const std::vector<ObjectSample> test_all = kitti_samples(job, KittiSamples::Clusters);
+  const std::vector<ObjectSample> train_all = kitti_samples(job, job.kitti_samples, true);
+  const std::vector<ObjectSample> test_all = kitti_samples(job, KittiSamples::Clusters, false);
   const std::vector<ObjectSample> extra = extra_training_samples(job);
   for (int k = 0; k < folds; ++k) {
     const std::vector<int>& held = r.fold_frames[k];
@@ -237,7 +243,7 @@ DetectorCvResult run_detector_cv(const TrainDetectorJob& job, int folds) {
     spdlog::info("fold {}: overall accuracy {:.3f}, mean accuracy {:.3f}", k + 1, ev.accuracy, ev.mean_accuracy);
     // What this fold's model makes of the frames it did not see.
     const std::vector<KittiClusterRecord> seen = write_kitti_cluster_images(
-        model, job.kitti_dir, kitti_sample_config(job, KittiSamples::Clusters), cfg.z_from_ground,
+        model, job.kitti_dir, kitti_sample_config(job, KittiSamples::Clusters, false), cfg.z_from_ground,
         (fs::path(job.train.out_dir) / "images").string(), 0, held, job.train.seed);
     r.clusters.insert(r.clusters.end(), seen.begin(), seen.end());
     r.folds.push_back(std::move(ev));

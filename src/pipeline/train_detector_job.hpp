@@ -34,6 +34,12 @@ inline constexpr float kPretrainDropout = 0.3f;   // DetectorTrainConfig::dropou
 // CV background recall from 0.77 to 0.83 at the same mean accuracy
 // (docs/DESIGN.md, "Clusters across band boundaries").
 inline constexpr int kKittiPretrainEpochs = 40;
+// Conversions to HDL-32E rings of each KITTI training scan (TrainDetectorJob::
+// kitti_ring_phases): three beam grids 4/9 degree apart take other HDL-64E
+// rings of every object, which raised the frame-level CV mean accuracy from
+// 0.655 to 0.709 at the same background recall (docs/DESIGN.md, "Other rings
+// of the same scans").
+inline constexpr int kKittiRingPhases = 3;
 
 struct TrainDetectorJob {
   // Optimisation and output (train.out_dir); train.seed also seeds the data,
@@ -45,6 +51,9 @@ struct TrainDetectorJob {
   std::string kitti_dir;
   int kitti_frames = 0;          // 0: all
   KittiSamples kitti_samples = KittiSamples::ClustersAndBoxes;  // training samples of kitti_dir
+  // Conversions to HDL-32E rings of each training scan (KittiSampleConfig::
+  // ring_phases); validation and scoring use the first only.
+  int kitti_ring_phases = kKittiRingPhases;
   int per_class = 300;           // simulated clusters per class (without kitti_dir)
   int mix_sim_per_class = 0;     // with kitti_dir: simulated clusters per class added to the training side
   int mix_sim_background = 0;    // with kitti_dir: simulated background clusters only (walls, poles, bushes...)

@@ -27,20 +27,17 @@ ObjectSample take(const data::Scan& scan, const std::vector<int32_t>& indices, i
   return s;
 }
 
-}  // namespace
-
-void labelled_scan_samples(const data::Scan& source_scan, const std::vector<int32_t>& box_of,
-                           const std::vector<int>& box_class, const KittiSampleConfig& config, int64_t source,
-                           nn::Rng& rng, std::vector<ObjectSample>& out, KittiSampleStats& st,
-                           data::Scan* converted) {
-  if (box_of.size() != source_scan.size())
-    throw std::invalid_argument("labelled_scan_samples: " + std::to_string(box_of.size()) + " box indices for " +
-                                std::to_string(source_scan.size()) + " points");
-  data::Scan local_scan;
-  data::Scan& scan = converted ? *converted : local_scan;
+// The samples of one conversion of the scan (beam elevations shifted by
+// `offset_deg`), cut into `scan`.
+void conversion_samples(const data::Scan& source_scan, const std::vector<int32_t>& box_of,
+                        const std::vector<int>& box_class, const KittiSampleConfig& config, double offset_deg,
+                        int64_t source, int view, nn::Rng& rng, std::vector<ObjectSample>& out,
+                        KittiSampleStats& st, data::Scan& scan) {
   std::vector<int32_t> kept;
   if (config.to_hdl32) {
-    scan = data::convert_to_hdl32(source_scan, {}, &kept);
+    data::Hdl32Config hc;
+    hc.elevation_offset_deg = offset_deg;
+    scan = data::convert_to_hdl32(source_scan, hc, &kept);
   } else {
     scan = source_scan;
     kept.resize(source_scan.size());
@@ -59,6 +56,7 @@ void labelled_scan_samples(const data::Scan& source_scan, const std::vector<int3
       if (static_cast<int>(per_box[b].size()) < config.min_object_points) continue;
       out.push_back(take(scan, per_box[b], box_class[b], config.max_points, rng));
       out.back().source = source;
+      out.back().view = view;
       out.back().ground_z = mapping::ground_level(scan, planes, per_box[b]);
       ++st.samples_per_class[box_class[b]];
     }
@@ -99,8 +97,37 @@ void labelled_scan_samples(const data::Scan& source_scan, const std::vector<int3
     }
     out.push_back(take(scan, c.indices, label, config.max_points, rng));
     out.back().source = source;
+    out.back().view = view;
     out.back().ground_z = mapping::ground_level(scan, planes, c.indices);
     ++st.samples_per_class[label];
+  }
+}
+
+}  // namespace
+
+double ring_phase_offset_deg(int phase, int phases) {
+  constexpr double kSpacing = 4.0 / 3.0;  // HDL-32E beam spacing, degrees
+  double offset = kSpacing * phase / phases;
+  if (offset > 0.5 * kSpacing + 1e-9) offset -= kSpacing;
+  return offset;
+}
+
+void labelled_scan_samples(const data::Scan& source_scan, const std::vector<int32_t>& box_of,
+                           const std::vector<int>& box_class, const KittiSampleConfig& config, int64_t source,
+                           nn::Rng& rng, std::vector<ObjectSample>& out, KittiSampleStats& st,
+                           data::Scan* converted) {
+  if (box_of.size() != source_scan.size())
+    throw std::invalid_argument("labelled_scan_samples: " + std::to_string(box_of.size()) + " box indices for " +
+                                std::to_string(source_scan.size()) + " points");
+  if (config.ring_phases < 1)
+    throw std::invalid_argument("labelled_scan_samples: ring_phases must be at least 1, not " +
+                                std::to_string(config.ring_phases));
+  const int phases = config.to_hdl32 ? config.ring_phases : 1;
+  data::Scan local_scan;
+  for (int phase = 0; phase < phases; ++phase) {
+    data::Scan& scan = converted && phase == 0 ? *converted : local_scan;
+    conversion_samples(source_scan, box_of, box_class, config, ring_phase_offset_deg(phase, phases), source, phase,
+                       rng, out, st, scan);
   }
   ++st.frames;
 }

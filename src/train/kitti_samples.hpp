@@ -43,6 +43,14 @@ struct KittiSampleConfig {
   // nobody labelled). Off: do-not-care points only abstain.
   bool skip_mostly_dont_care = true;
   int max_points = 512;          // per sample (a random subset beyond)
+  // Training: each scan is converted to HDL-32E rings this many times, the
+  // beam elevations shifted by k / ring_phases of a beam spacing (4/3
+  // degree; k = 0 first, the others wrapped to within +-2/3 degree), as an
+  // HDL-32E tilted by that much would see the scene. Each conversion is cut
+  // into its own samples (same source, ObjectSample::view = k): different
+  // HDL-64E rings, so different real points of every object. 1: the
+  // conversion that is scored only.
+  int ring_phases = 1;
   mapping::GroundConfig ground;
   mapping::ClusterConfig clusters;
 };
@@ -58,14 +66,20 @@ struct KittiSampleStats {
 std::vector<ObjectSample> kitti_object_samples(const std::string& training_dir, const KittiSampleConfig& config,
                                                uint64_t seed, int max_frames = 0, KittiSampleStats* stats = nullptr);
 
+// The beam offset of conversion `phase` of `phases` (degrees): 0 for phase 0,
+// else phase / phases of the 4/3-degree beam spacing, wrapped to within
+// +-2/3 degree (three phases: 0, +4/9, -4/9).
+double ring_phase_offset_deg(int phase, int phases);
+
 // The samples of one labelled scan of the source sensor (HDL-64E), appended
 // to `out` with `source`: `scan.label` holds the per-point classes (box
 // classes, do-not-care, background), `box_of` per point the object box
 // holding it (-1: none) and `box_class` that box's class (kCar..kCyclist for
 // every box a point names). The scan is converted to HDL-32E rings, its ground
 // removed and its clusters cut as the run-time detector does; the box and
-// cluster samples follow config.samples. Counts one frame in `st`. With
-// `converted`, the scan the samples were cut from (HDL-32E rings) is left there.
+// cluster samples follow config.samples, for each of config.ring_phases
+// conversions. Counts one frame in `st`. With `converted`, the scan the
+// samples were cut from (HDL-32E rings; the first conversion) is left there.
 void labelled_scan_samples(const data::Scan& scan, const std::vector<int32_t>& box_of,
                            const std::vector<int>& box_class, const KittiSampleConfig& config, int64_t source,
                            nn::Rng& rng, std::vector<ObjectSample>& out, KittiSampleStats& st,

@@ -14,6 +14,9 @@ struct ObjectSample {
   std::vector<float> points;  // [n, 3] x, y, z in the sensor frame
   int label = 0;              // Class
   int64_t source = -1;        // the frame it was cut from (KITTI frame number); -1: none
+  // Which conversion of its frame it was cut from: 0 the one scored, k > 0
+  // the k-th extra ring phase (KittiSampleConfig::ring_phases).
+  int view = 0;
   // z of the ground under the object in the sensor frame (mapping::ground_level,
   // or what a simulation knows): the network's z is measured from it. NaN:
   // none known, z is centred on the mean like x and y.

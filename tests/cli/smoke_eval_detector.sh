@@ -49,6 +49,14 @@ if [ -n "$kitti" ] && [ -d "$kitti" ]; then
     run train detector --out "$out/raw" --kitti "$kitti" --kitti-frames 2 --kitti-raw "$raw" --kitti-raw-stride 25 \
       --epochs 1 --steps 2 --quiet > "$out/raw.log" 2>&1 || { cat "$out/raw.log"; exit 1; }
     grep -q "KITTI raw .*: 2 scans" "$out/raw.log" || { echo "no raw drive samples"; cat "$out/raw.log"; exit 1; }
+    # Each training scan is converted three times by default, once with --kitti-ring-phases 1.
+    grep -q "KITTI .*: 2 frames (HDL-32E rings, 3 ring phases)" "$out/raw.log" || { echo "no ring phases"; cat "$out/raw.log"; exit 1; }
+    run train detector --out "$out/rp1" --kitti "$kitti" --kitti-frames 2 --kitti-ring-phases 1 --epochs 1 --steps 2 \
+      --quiet > "$out/rp1.log" 2>&1 || { cat "$out/rp1.log"; exit 1; }
+    grep -q "KITTI .*: 2 frames (HDL-32E rings) ->" "$out/rp1.log" || { echo "--kitti-ring-phases 1 ignored"; cat "$out/rp1.log"; exit 1; }
+    if run train detector --out "$out/rp0" --kitti "$kitti" --kitti-ring-phases 0 --quiet 2>/dev/null; then
+      echo "accepted --kitti-ring-phases 0"; exit 1
+    fi
     if run train detector --out "$out/raw2" --kitti "$kitti" --kitti-raw "$out" --quiet > "$out/err.txt" 2>&1; then
       echo "accepted a folder that is no drive"; exit 1
     fi

@@ -133,6 +133,29 @@ TEST(Hdl32, SensorHeightOffsetMovesTheOrigin) {
   EXPECT_EQ(out.point(0), s.point(0)) << "points stay in the scan frame";
 }
 
+// A tilted virtual sensor: each beam's elevation moves by the offset, so a
+// point on beam 10 is dropped by a 0.5-degree tilt and a point 0.5 degrees
+// above beam 10 is kept on it.
+TEST(Hdl32, ElevationOffsetTiltsTheBeams) {
+  const std::vector<double> e = hdl32_elevations_deg();
+  Scan s;
+  push(s, polar(10, 30, e[10]));
+  push(s, polar(10, 60, e[10] + 0.5));
+  push(s, polar(10, 90, e[12] + 0.5));
+  Hdl32Config c;
+  std::vector<int32_t> kept;
+  std::vector<int> rings;
+  convert_to_hdl32(s, c, &kept, &rings);
+  EXPECT_EQ(kept, std::vector<int32_t>{0});
+  c.elevation_offset_deg = 0.5;
+  convert_to_hdl32(s, c, &kept, &rings);
+  EXPECT_EQ(kept, (std::vector<int32_t>{1, 2}));
+  EXPECT_EQ(rings, (std::vector<int>{10, 12}));
+  c.elevation_offset_deg = -0.5;
+  convert_to_hdl32(s, c, &kept, &rings);
+  EXPECT_TRUE(kept.empty());
+}
+
 TEST(Hdl32, EmptyScan) {
   std::vector<int32_t> kept{1, 2};
   EXPECT_EQ(convert_to_hdl32(Scan{}, {}, &kept).size(), 0u);

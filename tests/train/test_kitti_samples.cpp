@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <functional>
@@ -183,4 +184,62 @@ TEST(KittiSamples, RealClustersMostlyDoNotCareAreFew) {
   EXPECT_EQ(on.skipped_clusters - off.skipped_clusters,
             (off.samples_per_class[0] + off.samples_per_class[1] + off.samples_per_class[2] + off.samples_per_class[3]) -
                 (on.samples_per_class[0] + on.samples_per_class[1] + on.samples_per_class[2] + on.samples_per_class[3]));
+}
+
+// The extra ring phases: the first conversion's samples are exactly those of
+// a single conversion, and the others are cut from other HDL-64E rings of
+// the same frames (about as many samples, few points in common).
+TEST(KittiSamples, RingPhasesCutOtherRingsOfTheSameFrames) {
+  SKIP_WITHOUT_KITTI();
+  EXPECT_DOUBLE_EQ(ring_phase_offset_deg(0, 3), 0.0);
+  EXPECT_NEAR(ring_phase_offset_deg(1, 3), 4.0 / 9.0, 1e-12);
+  EXPECT_NEAR(ring_phase_offset_deg(2, 3), -4.0 / 9.0, 1e-12);
+  EXPECT_NEAR(ring_phase_offset_deg(1, 2), 2.0 / 3.0, 1e-12);
+  KittiSampleConfig cfg;
+  cfg.samples = KittiSamples::ClustersAndBoxes;
+  KittiSampleStats one_st, three_st;
+  const auto one = kitti_object_samples(roctomap::testing::kKittiTraining, cfg, 1, 6, &one_st);
+  cfg.ring_phases = 3;
+  const auto three = kitti_object_samples(roctomap::testing::kKittiTraining, cfg, 1, 6, &three_st);
+  EXPECT_EQ(three_st.frames, one_st.frames);
+  std::vector<ObjectSample> first;
+  std::vector<int64_t> per_view(3, 0);
+  std::vector<std::vector<int64_t>> per_view_class(3, std::vector<int64_t>(4, 0));
+  for (const ObjectSample& s : three) {
+    ASSERT_TRUE(s.view >= 0 && s.view < 3);
+    ++per_view[s.view];
+    ++per_view_class[s.view][s.label];
+    if (s.view == 0) first.push_back(s);
+  }
+  ASSERT_EQ(first.size(), one.size());
+  for (size_t i = 0; i < one.size(); ++i) {
+    EXPECT_EQ(first[i].label, one[i].label);
+    EXPECT_EQ(first[i].source, one[i].source);
+    EXPECT_EQ(first[i].points, one[i].points);
+  }
+  for (int v = 1; v < 3; ++v) {
+    std::printf("view %d: %ld samples (%ld car) against %ld (%ld car)\n", v, static_cast<long>(per_view[v]),
+                static_cast<long>(per_view_class[v][kCar]), static_cast<long>(per_view[0]),
+                static_cast<long>(per_view_class[0][kCar]));
+    EXPECT_GT(per_view[v], per_view[0] * 7 / 10);
+    EXPECT_LT(per_view[v], per_view[0] * 13 / 10);
+    EXPECT_GT(per_view_class[v][kCar], 0);
+  }
+  // Points of the extra views are other HDL-64E points: the first view's
+  // points are almost never among them.
+  std::vector<std::array<float, 3>> seen;
+  for (const ObjectSample& s : first)
+    for (size_t k = 0; k + 2 < s.points.size(); k += 3) seen.push_back({s.points[k], s.points[k + 1], s.points[k + 2]});
+  std::sort(seen.begin(), seen.end());
+  int64_t shared = 0, total = 0;
+  for (const ObjectSample& s : three) {
+    if (s.view == 0) continue;
+    for (size_t k = 0; k + 2 < s.points.size(); k += 3, ++total)
+      shared += std::binary_search(seen.begin(), seen.end(), std::array<float, 3>{s.points[k], s.points[k + 1], s.points[k + 2]});
+  }
+  std::printf("%ld of %ld points of the extra views are in the first\n", static_cast<long>(shared), static_cast<long>(total));
+  EXPECT_GT(total, 1000);
+  EXPECT_LT(shared, total / 10);
+  cfg.ring_phases = 0;
+  EXPECT_THROW(kitti_object_samples(roctomap::testing::kKittiTraining, cfg, 1, 1), std::invalid_argument);
 }
