@@ -84,7 +84,6 @@ std::vector<StageTime> run_experiment(const ExperimentConfig& c) {
                        {"scan_stride", c.finetune_scan_stride}, {"train", detector_train_json(c.finetune)},
                        {"max_points", SyntheticObjectConfig{}.max_points},
                        {"band_merge", mapping::ClusterConfig{}.merge_across_bands},
-                       {"ring_phases", c.kitti_dir.empty() ? 1 : TrainDetectorJob{}.kitti_ring_phases},
                        {"z_from_ground", c.z_from_ground}};
   times.push_back(run_stage("fine-tune detector", det_dir, det_in, [&](bool resume) {
     return finetune_detector_stage(c, root, pre_weights, det_dir, resume);
