@@ -22,6 +22,8 @@ struct EvalDetectorOptions {
   std::string model;
   std::string kitti;
   int kitti_frames = 0;
+  std::string kitti_raw;
+  int kitti_raw_stride = 1;
   std::string data;
   std::string days = "all";
   MappingSampleConfig mapping = [] {
@@ -51,6 +53,11 @@ void run_eval_detector(const EvalDetectorOptions& o) {
       spdlog::info("wrote {} frame images and clusters.csv to {}", st.frames, o.images);
     }
     source = "KITTI " + o.kitti + " (" + std::to_string(st.frames) + " frames, HDL-32E rings)";
+  } else if (!o.kitti_raw.empty()) {
+    KittiSampleStats st;
+    ev = evaluate_detector_on_kitti_raw(detector, o.kitti_raw, o.kitti_raw_stride, &st);
+    source = "KITTI raw " + o.kitti_raw + " (" + std::to_string(st.frames) + " scans, 1 in " +
+             std::to_string(o.kitti_raw_stride) + ", HDL-32E rings, labelled by the tracklets)";
   } else {
     const std::vector<std::string> days = data::parse_day_list(o.days, data::list_sequences(o.data));
     MappingSampleStats st;
@@ -74,11 +81,13 @@ void run_eval_detector(const EvalDetectorOptions& o) {
   }
   std::printf("detector %s on %s\n\n%s", o.model.c_str(), source.c_str(), detector_eval_table(ev).c_str());
   std::optional<FrameBootstrap> interval;
-  if (!o.kitti.empty() && !ev.labels.empty()) {
-    // A few frames' clusters: how far the scores can be trusted.
+  if ((!o.kitti.empty() || !o.kitti_raw.empty()) && !ev.labels.empty()) {
+    // A few frames' clusters: how far the scores can be trusted. A drive's
+    // scans are resampled in blocks of consecutive scans.
     interval = bootstrap_cluster_evals({&ev});
-    std::printf("95%% intervals over frames (bootstrap, %d resamples): overall accuracy %.3f-%.3f, "
+    std::printf("95%% intervals over %s (bootstrap, %d resamples): overall accuracy %.3f-%.3f, "
                 "mean accuracy %.3f-%.3f\n",
+                o.kitti.empty() ? fmt::format("blocks of {} scans", kRawDriveBootstrapBlock).c_str() : "frames",
                 interval->resamples, interval->overall_accuracy.low, interval->overall_accuracy.high,
                 interval->mean_accuracy.low, interval->mean_accuracy.high);
   }
@@ -103,17 +112,24 @@ void add_eval_detector(CLI::App& eval) {
   auto opts = std::make_shared<EvalDetectorOptions>();
   CLI::App* det = eval.add_subcommand(
       "detector",
-      "Score the single-scan detector as a cluster classifier: on KITTI object frames (--kitti: the\n"
-      "objects of the label boxes and the background clusters in the camera's view) or on labelled\n"
-      "mapping days (--data, --days: the detector's own clusters, each labelled by the majority of\n"
-      "its points). Prints per-class precision and recall and the confusion matrix");
+      "Score the single-scan detector as a cluster classifier: on KITTI object frames (--kitti) or a\n"
+      "KITTI raw drive's scans labelled by its tracklets (--kitti-raw), the detector's clusters in the\n"
+      "camera's view each labelled by the box holding most of its points, or on labelled mapping days\n"
+      "(--data, --days: the detector's own clusters, each labelled by the majority of its points).\n"
+      "Prints per-class precision and recall and the confusion matrix");
   det->add_option("--model", opts->model, "Detector weights (detector.h5)")->required()->check(CLI::ExistingFile);
   CLI::Option* kitti = det->add_option("--kitti", opts->kitti, "KITTI object training directory (velodyne/, label_2/, calib/)")
                            ->check(CLI::ExistingDirectory);
   det->add_option("--kitti-frames", opts->kitti_frames, "Use only the first N KITTI frames (0: all)")
       ->capture_default_str()->check(CLI::NonNegativeNumber)->needs(kitti);
+  CLI::Option* raw = det->add_option("--kitti-raw", opts->kitti_raw,
+                                     "KITTI raw drive with tracklet_labels.xml (DATE/DATE_drive_NNNN_sync): its "
+                                     "clusters labelled by the tracks, in the front camera's view")
+                         ->check(CLI::ExistingDirectory)->excludes(kitti);
+  det->add_option("--kitti-raw-stride", opts->kitti_raw_stride, "Use every K-th scan of --kitti-raw")
+      ->capture_default_str()->check(CLI::PositiveNumber)->needs(raw);
   CLI::Option* data = det->add_option("--data", opts->data, "Dataset in the SemanticKITTI layout (labelled days)")
-                          ->check(CLI::ExistingDirectory)->excludes(kitti);
+                          ->check(CLI::ExistingDirectory)->excludes(kitti)->excludes(raw);
   det->add_option("--days", opts->days, "Days (sequences) of --data: 08-14, 01,03, all")->capture_default_str()->needs(data);
   det->add_option("--scan-stride", opts->mapping.scan_stride, "Use every K-th scan of a day")
       ->capture_default_str()->check(CLI::PositiveNumber)->needs(data);
@@ -127,8 +143,9 @@ void add_eval_detector(CLI::App& eval) {
                   "With --kitti: write each frame seen from above (OUT/NNNNNN.png: clusters in the predicted "
                   "class's colour, mistakes circled) and every scored cluster (OUT/clusters.csv) to this folder")
       ->needs(kitti);
-  det->callback([opts, kitti, data] {
-    if (kitti->count() == 0 && data->count() == 0) throw CLI::RequiredError("--kitti or --data");
+  det->callback([opts, kitti, raw, data] {
+    if (kitti->count() == 0 && raw->count() == 0 && data->count() == 0)
+      throw CLI::RequiredError("--kitti, --kitti-raw or --data");
     run_eval_detector(*opts);
   });
 }

@@ -5,6 +5,7 @@
 #include <cstdio>
 
 #include "data/semantickitti.hpp"
+#include "train/kitti_raw_samples.hpp"
 #include "core/classes.hpp"
 
 namespace roctomap {
@@ -100,6 +101,13 @@ ClusterEval evaluate_detector_on_kitti(const mapping::Detector& detector, const 
                                        int max_frames, KittiSampleStats* stats) {
   const KittiSampleConfig kc = kitti_eval_config(detector);
   const std::vector<ObjectSample> samples = kitti_object_samples(training_dir, kc, /*seed=*/1, max_frames, stats);
+  return evaluate_clusters(detector.model(), samples, 32, detector.config().z_from_ground);
+}
+
+ClusterEval evaluate_detector_on_kitti_raw(const mapping::Detector& detector, const std::string& drive_dir,
+                                           int scan_stride, KittiSampleStats* stats) {
+  const std::vector<ObjectSample> samples = kitti_raw_samples(drive_dir, kitti_eval_config(detector), scan_stride,
+                                                              /*seed=*/1, stats, kRawDriveBootstrapBlock);
   return evaluate_clusters(detector.model(), samples, 32, detector.config().z_from_ground);
 }
 

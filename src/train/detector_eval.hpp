@@ -37,6 +37,18 @@ KittiSampleConfig kitti_eval_config(const mapping::Detector& detector);
 ClusterEval evaluate_detector_on_kitti(const mapping::Detector& detector, const std::string& training_dir,
                                        int max_frames = 0, KittiSampleStats* stats = nullptr);
 
+// Scans of a KITTI raw drive scored in blocks of this many (1 s of driving)
+// by the frame bootstrap (kitti_raw_samples' source_block).
+inline constexpr int kRawDriveBootstrapBlock = 10;
+
+// The clusters of every scan_stride-th scan of a KITTI raw drive with
+// tracklets (DATE/DATE_drive_NNNN_sync), labelled from its tracks and cut as
+// evaluate_detector_on_kitti cuts object frames: real scans of a drive the
+// object benchmark's frames do not hold. Each sample's source is its block of
+// kRawDriveBootstrapBlock consecutive scans.
+ClusterEval evaluate_detector_on_kitti_raw(const mapping::Detector& detector, const std::string& drive_dir,
+                                           int scan_stride = 1, KittiSampleStats* stats = nullptr);
+
 // Accuracy, mean accuracy and loss from `confusion` and the summed
 // negative log-likelihood over `counted` clusters.
 void finish_cluster_eval(ClusterEval& ev, double nll_sum, int64_t counted);

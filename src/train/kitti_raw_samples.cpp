@@ -10,7 +10,8 @@
 namespace roctomap {
 
 std::vector<ObjectSample> kitti_raw_samples(const std::string& drive_dir, const KittiSampleConfig& config,
-                                            int scan_stride, uint64_t seed, KittiSampleStats* stats) {
+                                            int scan_stride, uint64_t seed, KittiSampleStats* stats,
+                                            int source_block) {
   namespace fs = std::filesystem;
   KittiSampleStats local;
   KittiSampleStats& st = stats ? *stats : local;
@@ -39,7 +40,8 @@ std::vector<ObjectSample> kitti_raw_samples(const std::string& drive_dir, const 
       box_class[box_of[k]] = scan.label[k];
     }
     nn::Rng rng(seed * 7919u + 1000003u + static_cast<uint64_t>(drive.frame(i)));
-    labelled_scan_samples(scan, box_of, box_class, config, -1, rng, out, st);
+    const int64_t source = source_block > 0 ? static_cast<int64_t>(drive.frame(i)) / source_block : -1;
+    labelled_scan_samples(scan, box_of, box_class, config, source, rng, out, st);
   }
   return out;
 }

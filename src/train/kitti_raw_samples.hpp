@@ -16,11 +16,15 @@
 namespace roctomap {
 
 // Samples of DRIVE_DIR's scans 0, stride, 2 stride, ... (consecutive scans,
-// 0.1 s apart, see nearly the same objects). `source` of every sample is -1:
-// a raw drive is training data only, never a held-out frame. DataError naming
-// the file for a drive without tracklet_labels.xml, or any malformed file.
-// Deterministic for a seed; `stats` counts the scans read as frames.
+// 0.1 s apart, see nearly the same objects). `source` of every sample is -1
+// (training data, never a held-out frame), or with `source_block` > 0 the
+// scan's frame number divided by it: scoring a drive, where the frame
+// bootstrap resamples blocks of that many consecutive scans, since
+// neighbouring scans see the same objects. DataError naming the file for a
+// drive without tracklet_labels.xml, or any malformed file. Deterministic
+// for a seed; `stats` counts the scans read as frames.
 std::vector<ObjectSample> kitti_raw_samples(const std::string& drive_dir, const KittiSampleConfig& config,
-                                            int scan_stride, uint64_t seed, KittiSampleStats* stats = nullptr);
+                                            int scan_stride, uint64_t seed, KittiSampleStats* stats = nullptr,
+                                            int source_block = 0);
 
 }  // namespace roctomap

@@ -57,6 +57,19 @@ if [ -n "$kitti" ] && [ -d "$kitti" ]; then
     if run train detector --out "$out/rp0" --kitti "$kitti" --kitti-ring-phases 0 --quiet 2>/dev/null; then
       echo "accepted --kitti-ring-phases 0"; exit 1
     fi
+    # Scoring on a raw drive's scans, labelled by its tracklets; the interval over blocks of scans.
+    run eval detector --model "$out/pre/detector.h5" --kitti-raw "$raw" --kitti-raw-stride 10 --json "$out/raw.json" \
+      > "$out/raw_eval.txt" || { cat "$out/raw_eval.txt"; exit 1; }
+    grep -q "KITTI raw .*(5 scans, 1 in 10" "$out/raw_eval.txt" || { echo "raw drive not scored"; cat "$out/raw_eval.txt"; exit 1; }
+    grep -q "intervals over blocks of 10 scans" "$out/raw_eval.txt" || { echo "no interval over blocks"; cat "$out/raw_eval.txt"; exit 1; }
+    grep -q '"frame_bootstrap"' "$out/raw.json" || { echo "raw.json lacks the bootstrap interval"; exit 1; }
+    if run eval detector --model "$out/pre/detector.h5" --kitti-raw "$raw" --kitti "$kitti" 2>/dev/null; then
+      echo "accepted --kitti-raw with --kitti"; exit 1
+    fi
+    if run eval detector --model "$out/pre/detector.h5" --kitti-raw "$out" > "$out/err.txt" 2>&1; then
+      echo "scored a folder that is no drive"; exit 1
+    fi
+    grep -q "$(basename "$out")" "$out/err.txt" || { echo "eval error does not name the drive"; cat "$out/err.txt"; exit 1; }
     if run train detector --out "$out/raw2" --kitti "$kitti" --kitti-raw "$out" --quiet > "$out/err.txt" 2>&1; then
       echo "accepted a folder that is no drive"; exit 1
     fi

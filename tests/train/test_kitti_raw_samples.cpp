@@ -61,6 +61,27 @@ TEST(KittiRawSamples, CarsFromTrackletsBackgroundInTheCameraView) {
   for (size_t i = 0; i < samples.size(); ++i) ASSERT_EQ(again[i].points, samples[i].points);
 }
 
+// Scoring a drive (eval detector --kitti-raw): the same clusters, each with
+// its block of consecutive scans as its source, for the frame bootstrap.
+TEST(KittiRawSamples, ScoredScansKeepTheirBlockOfScans) {
+  SKIP_WITHOUT_DRIVE();
+  const KittiSampleConfig cfg;  // clusters only, as scored
+  const std::vector<ObjectSample> training = kitti_raw_samples(kDrive.string(), cfg, 5, 1);
+  const std::vector<ObjectSample> scored = kitti_raw_samples(kDrive.string(), cfg, 5, 1, nullptr, 10);
+  ASSERT_EQ(scored.size(), training.size());
+  std::vector<int64_t> blocks;
+  for (size_t i = 0; i < scored.size(); ++i) {
+    EXPECT_EQ(scored[i].points, training[i].points);
+    EXPECT_EQ(scored[i].label, training[i].label);
+    EXPECT_EQ(training[i].source, -1);
+    // Scans 0..49: blocks 0..4, in scan order.
+    ASSERT_GE(scored[i].source, 0);
+    ASSERT_LE(scored[i].source, 4);
+    if (blocks.empty() || blocks.back() != scored[i].source) blocks.push_back(scored[i].source);
+  }
+  EXPECT_EQ(blocks, (std::vector<int64_t>{0, 1, 2, 3, 4}));
+}
+
 TEST(KittiRawSamples, DriveWithoutTrackletsIsAnError) {
   SKIP_WITHOUT_DRIVE();
   const fs::path tmp = fs::temp_directory_path() / ("roctomap_test_raw_samples_" + std::to_string(::getpid()));
