@@ -73,6 +73,7 @@ std::vector<StageTime> run_experiment(const ExperimentConfig& c) {
                        {"train", detector_train_json(c.pretrain)}, {"max_points", SyntheticObjectConfig{}.max_points},
                        {"band_merge", mapping::ClusterConfig{}.merge_across_bands},
                        {"ring_phases", c.kitti_dir.empty() ? 1 : TrainDetectorJob{}.kitti_ring_phases},
+                       {"stored_points", c.kitti_dir.empty() ? 0 : kKittiStoredPoints},
                        {"z_from_ground", c.z_from_ground}};
   times.push_back(run_stage("pretrain detector", pre_dir, pre_in,
                             [&](bool resume) { return pretrain_detector_stage(c, pre_dir, resume); }));

@@ -43,7 +43,7 @@ KittiSampleConfig kitti_sample_config(const TrainDetectorJob& job, KittiSamples 
   KittiSampleConfig kc;
   kc.samples = which;
   kc.ring_phases = training ? job.kitti_ring_phases : 1;
-  kc.max_points = job.sim.max_points;
+  kc.max_points = training ? std::max(job.sim.max_points, kKittiStoredPoints) : job.sim.max_points;
   kc.ground = job.mapping.detector.ground;
   kc.clusters = job.mapping.detector.cluster;
   return kc;
@@ -134,6 +134,9 @@ void write_summary(const std::string& dir, const TrainDetectorResult& r) {
 DetectorTrainConfig train_config(const TrainDetectorJob& job) {
   DetectorTrainConfig cfg = job.train;
   cfg.z_from_ground = job.mapping.detector.z_from_ground;
+  // Samples stored with more points than the network takes (KITTI) show a
+  // fresh subset each draw.
+  cfg.augmentation.max_points = job.sim.max_points;
   return cfg;
 }
 
@@ -175,9 +178,13 @@ TrainDetectorResult run_train_detector(const TrainDetectorJob& job) {
     // Whole KITTI frames held out: no frame's clusters on both sides.
     SampleSplit split = split_by_source(train, job.val_fraction, cfg.seed);
     train = std::move(split.train);
-    // Validated as scored: the first conversion of each held-out frame.
-    for (ObjectSample& s : split.val)
-      if (s.view == 0) val.push_back(std::move(s));
+    // Validated as scored: the held-out frames' clusters, one conversion,
+    // the network's input cap.
+    std::vector<int64_t> held;
+    for (const ObjectSample& s : split.val) held.push_back(s.source);
+    std::sort(held.begin(), held.end());
+    for (ObjectSample& s : kitti_samples(job, KittiSamples::Clusters, false))
+      if (std::binary_search(held.begin(), held.end(), s.source)) val.push_back(std::move(s));
     add_extra(job, extra_training_samples(job), train);
   } else {
     // The first fraction of the shuffled clusters. Clusters of nearby scans of

@@ -40,6 +40,11 @@ inline constexpr int kKittiPretrainEpochs = 40;
 // 0.655 to 0.709 at the same background recall (docs/DESIGN.md, "Other rings
 // of the same scans").
 inline constexpr int kKittiRingPhases = 3;
+// Points kept of each KITTI training sample; every draw of it in training
+// takes a fresh subset of the network's input (sim.max_points), so the
+// epochs see all of a near object's points (docs/DESIGN.md, "Other rings of
+// the same scans"). Validation and scoring keep the input cap itself.
+inline constexpr int kKittiStoredPoints = 512;
 
 struct TrainDetectorJob {
   // Optimisation and output (train.out_dir); train.seed also seeds the data,

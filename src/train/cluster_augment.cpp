@@ -86,6 +86,15 @@ void augment_cluster(const std::vector<float>& points, const ClusterAugmentConfi
       });
     }
   }
+  if (cfg.max_points > 0 && out.size() / 3 > static_cast<size_t>(cfg.max_points)) {
+    // A uniform subset: a partial Fisher-Yates shuffle of the points in place.
+    const size_t n = out.size() / 3, m = static_cast<size_t>(cfg.max_points);
+    for (size_t i = 0; i < m; ++i) {
+      const size_t j = i + rng.below(n - i);
+      for (int d = 0; d < 3; ++d) std::swap(out[3 * i + d], out[3 * j + d]);
+    }
+    out.resize(3 * m);
+  }
   centre_points(out, ground_z);
   if (cfg.yaw) rotate_yaw(out, rng.uniform(-kPi, kPi));
   if (cfg.mirror_prob > 0 && rng.uniform() < cfg.mirror_prob)

@@ -28,6 +28,11 @@ struct ClusterAugmentConfig {
   // on the KITTI sample: car recall +0.03 to +0.06 in every setting measured
   // (docs/DESIGN.md, "Clusters across band boundaries").
   float mirror_prob = 0.5f;
+  // After occlusion and dropout, at most this many points: a fresh random
+  // subset on every draw, as the detector caps a cluster's points
+  // (max_points_per_cluster), so a sample stored with more points shows all
+  // of them over the epochs. 0: all.
+  int max_points = 0;
 };
 
 // No change but centring: what evaluation and the plain (no --augment) run see.

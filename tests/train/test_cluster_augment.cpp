@@ -217,3 +217,41 @@ TEST(ClusterAugment, NeverBelowMinPoints) {
     EXPECT_GE(out.size() / 3, 8u);
   }
 }
+
+// The input cap: at most max_points of the cluster's own points, a fresh
+// subset on every draw (over the draws every point is used), and a cluster
+// within the cap keeps every point. The points stand on a vertical line,
+// each at its own height, and z is measured from the ground (0), so each
+// output point's z names the input point it is.
+TEST(ClusterAugment, InputCapDrawsAFreshSubsetOfTheClustersPoints) {
+  std::vector<float> in;
+  for (int i = 0; i < 300; ++i) in.insert(in.end(), {10.0f, 2.0f, 0.01f * static_cast<float>(i)});
+  ClusterAugmentConfig cfg = no_augmentation();
+  cfg.max_points = 64;
+  nn::Rng rng(7);
+  std::vector<float> out, first;
+  std::vector<int> times_used(300, 0);
+  for (int draw = 0; draw < 100; ++draw) {
+    augment_cluster(in, cfg, rng, out, 0.0f);
+    ASSERT_EQ(out.size(), 3u * 64);
+    std::vector<bool> in_draw(300, false);
+    for (size_t k = 0; k < out.size(); k += 3) {
+      const int index = static_cast<int>(std::lround(out[k + 2] / 0.01f));
+      ASSERT_TRUE(index >= 0 && index < 300) << out[k + 2];
+      EXPECT_NEAR(out[k + 2], 0.01f * index, 1e-5f) << "a point of the input";
+      EXPECT_FALSE(in_draw[index]) << "point " << index << " drawn twice";
+      in_draw[index] = true;
+      ++times_used[index];
+    }
+    if (draw == 0) first = out;
+  }
+  EXPECT_NE(out, first) << "each draw takes another subset";
+  // 100 draws of 64 in 300: each point is expected about 21 times.
+  for (int i = 0; i < 300; ++i) EXPECT_GT(times_used[i], 0) << "point " << i << " never drawn";
+  // Within the cap: every point, only centred.
+  cfg.max_points = 300;
+  augment_cluster(in, cfg, rng, out, 0.0f);
+  std::vector<float> want = in;
+  centre_points(want, 0.0f);
+  EXPECT_EQ(out, want);
+}
