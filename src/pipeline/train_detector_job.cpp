@@ -183,8 +183,11 @@ TrainDetectorResult run_train_detector(const TrainDetectorJob& job) {
     std::vector<int64_t> held;
     for (const ObjectSample& s : split.val) held.push_back(s.source);
     std::sort(held.begin(), held.end());
-    for (ObjectSample& s : kitti_samples(job, KittiSamples::Clusters, false))
-      if (std::binary_search(held.begin(), held.end(), s.source)) val.push_back(std::move(s));
+    held.erase(std::unique(held.begin(), held.end()), held.end());
+    const KittiSampleConfig scored = kitti_sample_config(job, KittiSamples::Clusters, false);
+    KittiSampleStats vst;
+    for (int64_t frame : held)
+      kitti_frame_samples(job.kitti_dir, static_cast<int>(frame), scored, cfg.seed, val, vst);
     add_extra(job, extra_training_samples(job), train);
   } else {
     // The first fraction of the shuffled clusters. Clusters of nearby scans of
