@@ -30,6 +30,9 @@
 
 namespace roctomap::data {
 
+// The HDL-32E's beam spacing, degrees (1.33 in its datasheet).
+inline constexpr double kHdl32BeamSpacingDeg = 4.0 / 3.0;
+
 // The HDL-32E's 32 beam elevations in degrees, ascending: -30.67 + 4/3 k.
 std::vector<double> hdl32_elevations_deg();
 

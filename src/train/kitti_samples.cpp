@@ -106,7 +106,7 @@ void conversion_samples(const data::Scan& source_scan, const std::vector<int32_t
 }  // namespace
 
 double ring_phase_offset_deg(int phase, int phases) {
-  constexpr double kSpacing = 4.0 / 3.0;  // HDL-32E beam spacing, degrees
+  constexpr double kSpacing = data::kHdl32BeamSpacingDeg;
   double offset = kSpacing * phase / phases;
   if (offset > 0.5 * kSpacing + 1e-9) offset -= kSpacing;
   return offset;
